@@ -1,0 +1,14 @@
+"""Map families as data, SUMO network generation, and the static data of each map.
+
+>>> from sumo_scenarios import load_scenario
+>>> sc = load_scenario("cross-10")   # builds the network with netconvert on first use
+"""
+from .catalog import get_map, map_sets, resolve_maps
+from .errors import MapSpecError, NetworkError, UserError
+from .scenario import Scenario, load_scenario
+from .spec import Arm, MapSpec
+
+__all__ = [
+    "Arm", "MapSpec", "MapSpecError", "NetworkError", "Scenario", "UserError",
+    "get_map", "load_scenario", "map_sets", "resolve_maps",
+]

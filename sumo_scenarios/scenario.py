@@ -1,0 +1,220 @@
+"""A built map ready to drive on: SUMO files, road surface, buildings, goals, ego start/goal.
+
+Everything here is static data derived from the network netconvert produced, so the road
+surface the crowd walks on is exactly SUMO's lanes and junction polygon.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import lru_cache
+from pathlib import Path
+
+import cv2
+import numpy as np
+import shapely
+import sumolib
+from shapely.geometry import LineString, Polygon, box
+from shapely.ops import unary_union
+
+from .catalog import get_map
+from .errors import NetworkError
+from .netbuild import build_network
+from .spec import MapSpec, arm_polyline
+from .visibility import segment_clear
+
+RASTER_RES = 0.1  # m per pixel of the road mask / clearance field
+EGO_INSET = 6.0  # m from the map edge to the ego start and goal points, along the arm
+GOAL_EDGE_INSET = 0.5  # m between a pedestrian goal and the road's edge
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A map with all static data a drive needs. Coordinates in metres, map centred at 0.
+
+    road: drivable and walkable surface (union of SUMO lanes and the junction polygon).
+    buildings: the rest of the square, as polygons (counter-clockwise exteriors).
+    ped_goals: (G, 2) pedestrian destinations, both sides of every arm's end; the "stop"
+        intention is the extra index G (see :attr:`n_intentions`).
+    ego_starts: (A, 3) per arm, (x, y, yaw) of a start in the right half of the road,
+        facing the junction.  ego_goals: (A, 2) per arm, a goal in the outgoing half.
+    clearance: (H, W) float32 distance (m) from each raster cell to the nearest building;
+        cell (r, c) covers x = -half + (c + 0.5) * res, y = half - (r + 0.5) * res.
+    waypoints: (M, 2) nodes of a coarse roadmap (centre, via points, then the G pedestrian
+        goals, then the A ego goals) and ``waypoint_dist`` (M, M) shortest road distances.
+    """
+
+    spec: MapSpec
+    folder: Path
+    road: shapely.Geometry
+    buildings: tuple[Polygon, ...]
+    ped_goals: np.ndarray
+    ego_starts: np.ndarray
+    ego_goals: np.ndarray
+    clearance: np.ndarray
+    waypoints: np.ndarray
+    waypoint_dist: np.ndarray
+
+    @property
+    def name(self) -> str:
+        return self.spec.name
+
+    @property
+    def net_file(self) -> Path:
+        return self.folder / f"{self.spec.name}.net.xml"
+
+    @property
+    def sumocfg(self) -> Path:
+        return self.folder / f"{self.spec.name}.sumocfg"
+
+    @property
+    def half(self) -> float:
+        return self.spec.half
+
+    @property
+    def n_intentions(self) -> int:
+        """Walking goals plus the stop intention."""
+        return len(self.ped_goals) + 1
+
+    def goal_node(self, goal_index: int) -> int:
+        """Roadmap node of pedestrian goal ``goal_index``."""
+        return len(self.waypoints) - len(self.ego_goals) - len(self.ped_goals) + goal_index
+
+    def ego_goal_node(self, arm: int) -> int:
+        """Roadmap node of the ego goal on ``arm``."""
+        return len(self.waypoints) - len(self.ego_goals) + arm
+
+    def clearance_at(self, x: float, y: float) -> float:
+        """Distance (m) from (x, y) to the nearest building, 0 inside one."""
+        r, c = world_to_cell(self, x, y)
+        return float(self.clearance[r, c])
+
+
+def world_to_cell(sc: Scenario, x: float, y: float) -> tuple[int, int]:
+    n = sc.clearance.shape[0]
+    c = int(np.clip((x + sc.half) / RASTER_RES, 0, n - 1))
+    r = int(np.clip((sc.half - y) / RASTER_RES, 0, n - 1))
+    return r, c
+
+
+def road_surface(net_file: Path, spec: MapSpec) -> shapely.Geometry:
+    """Union of lane polygons and junction shapes of a SUMO net, clipped to the map square."""
+    try:
+        net = sumolib.net.readNet(str(net_file), withInternal=True)
+    except Exception as exc:  # sumolib raises bare SAX/Value errors on broken files
+        raise NetworkError(f"cannot read SUMO network {net_file}: {exc}") from None
+    pieces = []
+    for edge in net.getEdges(withInternal=True):
+        if edge.getFunction() == "walkingarea":
+            raise NetworkError(
+                f"{net_file} has walkingareas; person.moveToXY onto them crashes SUMO 1.28 "
+                "(sumo#17257): build it without sidewalks/crossings/walkingareas"
+            )
+        for lane in edge.getLanes():
+            shape = lane.getShape()
+            if len(shape) >= 2:
+                pieces.append(LineString(shape).buffer(lane.getWidth() / 2, cap_style="flat", join_style="mitre"))
+    for node in net.getNodes():
+        if len(node.getShape()) >= 3:
+            pieces.append(Polygon(node.getShape()).buffer(0))
+    if not pieces:
+        raise NetworkError(f"SUMO network {net_file} has no lanes")
+    h = spec.half
+    # A morphological closing heals the slivers netconvert leaves between lane polygons and
+    # the junction shape (visible on curved arms); it rounds concave road corners by 0.25 m.
+    road = unary_union(pieces).buffer(0.25, join_style="round").buffer(-0.25, join_style="round")
+    road = unary_union([
+        Polygon(p.exterior, [r for r in p.interiors if Polygon(r).area > 2.0])
+        for p in getattr(road, "geoms", [road])
+    ])
+    return road.intersection(box(-h, -h, h, h))
+
+
+def _buildings(road: shapely.Geometry, h: float) -> tuple[Polygon, ...]:
+    rest = box(-h, -h, h, h).difference(road)
+    polys = [rest] if rest.geom_type == "Polygon" else list(getattr(rest, "geoms", []))
+    out = []
+    for p in polys:
+        if p.geom_type != "Polygon" or p.area < 0.5:
+            continue
+        out.append(shapely.geometry.polygon.orient(p.simplify(0.05), 1.0))
+    return tuple(out)
+
+
+def _clearance(road: shapely.Geometry, h: float) -> np.ndarray:
+    n = int(round(2 * h / RASTER_RES))
+    mask = np.zeros((n, n), np.uint8)
+
+    def pixels(ring) -> np.ndarray:  # fixed-point (4 fractional bits) pixel coordinates
+        xy = np.asarray(ring.coords)
+        return np.round(np.stack(((xy[:, 0] + h) / RASTER_RES, (h - xy[:, 1]) / RASTER_RES), 1) * 16).astype(np.int32)
+
+    for poly in getattr(road, "geoms", [road]):
+        cv2.fillPoly(mask, [pixels(poly.exterior)], 1, shift=4)
+        for hole in poly.interiors:
+            cv2.fillPoly(mask, [pixels(hole)], 0, shift=4)
+    # Pad with road so that the open map edge does not count as a wall.
+    padded = cv2.copyMakeBorder(mask, 1, 1, 1, 1, cv2.BORDER_CONSTANT, value=1)
+    dist = cv2.distanceTransform(padded, cv2.DIST_L2, 5)[1:-1, 1:-1]
+    return (dist * RASTER_RES).astype(np.float32)
+
+
+def _arm_point(line: list[tuple[float, float]], inset: float, lateral: float, inward: bool) -> tuple[float, float, float]:
+    """Point ``inset`` m from the arm's edge end, shifted ``lateral`` m to the right of the travel
+    direction (inward = towards the junction), with that direction's yaw."""
+    (x1, y1), (x0, y0) = line[-1], line[-2]
+    seg = math.hypot(x1 - x0, y1 - y0)
+    t = min(inset, seg - 0.5) / seg
+    px, py = x1 + (x0 - x1) * t, y1 + (y0 - y1) * t
+    yaw = math.atan2(y0 - y1, x0 - x1) if inward else math.atan2(y1 - y0, x1 - x0)
+    return px + lateral * math.sin(yaw), py - lateral * math.cos(yaw), yaw
+
+
+def _roadmap(spec: MapSpec, clearance: np.ndarray, targets: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Visibility graph over the junction centre, via points and ``targets`` (goals last)."""
+    pts = np.asarray([spec.center, *[p for a in spec.arms for p in a.via], *map(tuple, targets)], np.float64)
+    m = len(pts)
+    dist = np.full((m, m), np.inf)
+    for i in range(m):
+        dist[i, i] = 0.0
+        for j in range(i + 1, m):
+            if segment_clear(clearance, spec.half, RASTER_RES, pts[i, 0], pts[i, 1], pts[j, 0], pts[j, 1], 0.3):
+                dist[i, j] = dist[j, i] = float(np.hypot(*(pts[i] - pts[j])))
+    for k in range(m):  # Floyd-Warshall; m is a few dozen
+        dist = np.minimum(dist, dist[:, k : k + 1] + dist[k : k + 1, :])
+    return pts, dist
+
+
+@lru_cache(maxsize=32)
+def load_scenario(name_or_path: str | MapSpec) -> Scenario:
+    """Build (or reuse the cached) network of a map and derive its static data."""
+    spec = name_or_path if isinstance(name_or_path, MapSpec) else get_map(name_or_path)
+    folder = build_network(spec)
+    road = road_surface(folder / f"{spec.name}.net.xml", spec)
+    h = spec.half
+    goals, starts, ego_goals = [], [], []
+    for i, arm in enumerate(spec.arms):
+        line = arm_polyline(spec, i)
+        (x1, y1), (x0, y0) = line[-1], line[-2]
+        nx, ny = -(y1 - y0), x1 - x0
+        norm = math.hypot(nx, ny)
+        off = arm.width / 2 - GOAL_EDGE_INSET
+        goals += [(x1 + nx / norm * off, y1 + ny / norm * off), (x1 - nx / norm * off, y1 - ny / norm * off)]
+        starts.append(_arm_point(line, EGO_INSET, arm.width / 4, inward=True))
+        ego_goals.append(_arm_point(line, EGO_INSET, arm.width / 4, inward=False)[:2])
+    clearance = _clearance(road, h)
+    goals_arr = np.clip(np.asarray(goals, np.float64), -h + 1e-3, h - 1e-3)
+    ego_goals_arr = np.asarray(ego_goals, np.float64)
+    waypoints, wdist = _roadmap(spec, clearance, np.vstack([goals_arr, ego_goals_arr]))
+    return Scenario(
+        spec=spec,
+        folder=folder,
+        road=road,
+        buildings=_buildings(road, h),
+        ped_goals=goals_arr,
+        ego_starts=np.asarray(starts, np.float64),
+        ego_goals=ego_goals_arr,
+        clearance=clearance,
+        waypoints=waypoints,
+        waypoint_dist=wdist,
+    )
