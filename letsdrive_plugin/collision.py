@@ -1,0 +1,71 @@
+"""Collision geometry computed by us (SUMO's own collision handling is switched off).
+
+The car is its oriented footprint, a rectangle about the rear axle from ``-rear`` to
+``front`` along the heading and ``+-half_width`` across it; pedestrians are discs.  Static
+collisions test points along the footprint's outline against the clearance field.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from sumo_scenarios.visibility import clearance_lookup
+
+OUTLINE_STEP = 0.5  # m between tested outline points (the authors' OBS_LINE_STEP)
+
+
+@njit(cache=True)
+def pedestrians_hit(x, y, yaw, front, rear, half_width, ped_pos, ped_radius):
+    """Indices of the pedestrians whose disc overlaps the footprint of the car at (x, y, yaw)."""
+    c, s = math.cos(yaw), math.sin(yaw)
+    hits = []
+    for i in range(ped_pos.shape[0]):
+        dx, dy = ped_pos[i, 0] - x, ped_pos[i, 1] - y
+        lon = c * dx + s * dy
+        lat = -s * dx + c * dy
+        ex = max(lon - front, -rear - lon, 0.0)
+        ey = max(abs(lat) - half_width, 0.0)
+        if ex * ex + ey * ey < ped_radius * ped_radius:
+            hits.append(i)
+    return hits
+
+
+@njit(cache=True)
+def footprint_outline(x, y, yaw, front, rear, half_width, step):
+    """(P, 2) points along the footprint's outline, at most ``step`` m apart, corners included."""
+    c, s = math.cos(yaw), math.sin(yaw)
+    corners = np.array([[front, half_width], [-rear, half_width], [-rear, -half_width], [front, -half_width]])
+    pts = []
+    for k in range(4):
+        a, b = corners[k], corners[(k + 1) % 4]
+        n = max(int(math.ceil(math.hypot(b[0] - a[0], b[1] - a[1]) / step)), 1)
+        for j in range(n):
+            t = j / n
+            lon, lat = a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])
+            pts.append((x + c * lon - s * lat, y + s * lon + c * lat))
+    out = np.empty((len(pts), 2))
+    for i in range(len(pts)):
+        out[i, 0], out[i, 1] = pts[i]
+    return out
+
+
+@njit(cache=True)
+def hits_building(x, y, yaw, front, rear, half_width, clearance, half, res):
+    """True if any outline point of the footprint lies inside a building.  Points beyond the
+    map square are free: leaving the map ends a drive by itself."""
+    pts = footprint_outline(x, y, yaw, front, rear, half_width, OUTLINE_STEP)
+    for i in range(pts.shape[0]):
+        px, py = pts[i, 0], pts[i, 1]
+        if abs(px) < half and abs(py) < half and clearance_lookup(clearance, half, res, px, py) <= 0.0:
+            return True
+    return False
+
+
+def car_discs(x: float, y: float, yaw: float, v: float, offsets: np.ndarray, radii: np.ndarray):
+    """The car as PORCA discs: positions (C, 2), velocities (C, 2), radii (C,)."""
+    c, s = math.cos(yaw), math.sin(yaw)
+    pos = np.stack((x + offsets * c, y + offsets * s), 1)
+    vel = np.tile((v * c, v * s), (len(offsets), 1))
+    return pos, vel, radii

@@ -1,0 +1,166 @@
+"""The simulated crowd: pedestrians with hidden intentions, moved by PORCA.
+
+Each pedestrian holds an intention: one of the map's goals (``0 .. G-1``) or "stop"
+(``G``).  Walkers head for their goal along the roadmap; on reaching it (or leaving the map)
+a pedestrian either takes a new intention or respawns elsewhere on the road, so the crowd
+keeps its density.  Stoppers stand for a random time, then take a walking goal.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+from sumo_scenarios import Scenario
+from sumo_scenarios.scenario import RASTER_RES
+from sumo_scenarios.visibility import route_target
+
+from .orca import polygon_obstacles
+from .porca import PorcaParams, crowd_step
+
+
+@dataclass(frozen=True)
+class CrowdConfig:
+    """How the crowd is populated.
+
+    n_peds: pedestrians on the map (default 60: on the 8-16 m maps that keeps about 20 within
+        10 m of the car; see BENCHMARKS.md).  goal_reach: m.  stop_time: (min, max) s a
+        stopper stands.  respawn_prob: chance that a pedestrian who reached its goal respawns
+        elsewhere instead of walking on.  spawn_clearance: m kept free around the car's
+        start.  reroute_period: s between roadmap look-ups.
+    """
+
+    n_peds: int = 60
+    goal_reach: float = 1.0
+    stop_time: tuple[float, float] = (5.0, 20.0)
+    respawn_prob: float = 0.5
+    spawn_clearance: float = 4.0
+    reroute_period: float = 0.5
+
+    def __post_init__(self):
+        if not 0 <= self.n_peds <= 2000:
+            raise ValueError(f"CrowdConfig.n_peds must be in [0, 2000], got {self.n_peds}")
+        if not 0 <= self.respawn_prob <= 1:
+            raise ValueError("CrowdConfig.respawn_prob must be in [0, 1]")
+        if not 0 <= self.stop_time[0] <= self.stop_time[1]:
+            raise ValueError("CrowdConfig.stop_time must be (min, max) with 0 <= min <= max")
+
+
+@njit(cache=True)
+def preferred_velocities(pos, targets, walking, speed, pref):
+    """pref[i] = speed * unit(targets[i] - pos[i]) for walkers, 0 for the others (in place)."""
+    for i in range(pos.shape[0]):
+        dx, dy = targets[i, 0] - pos[i, 0], targets[i, 1] - pos[i, 1]
+        d = math.sqrt(dx * dx + dy * dy)
+        if walking[i] and d > 1e-6:
+            s = min(speed, d / 0.1)
+            pref[i, 0], pref[i, 1] = s * dx / d, s * dy / d
+        else:
+            pref[i, 0], pref[i, 1] = 0.0, 0.0
+
+
+@njit(cache=True)
+def _route_all(clearance, half, res, pos, nodes, waypoints, wdist, min_clear, targets):
+    for i in range(pos.shape[0]):
+        if nodes[i] >= 0:
+            targets[i, 0], targets[i, 1] = route_target(
+                clearance, half, res, pos[i, 0], pos[i, 1], nodes[i], waypoints, wdist, min_clear)
+
+
+class Crowd:
+    """State of all pedestrians (arrays of length N) and their PORCA step.
+
+    pos, vel: (N, 2) m and m/s.  intention: (N,) goal index, or ``scenario.n_intentions - 1``
+    for stop.  The car is passed to :meth:`step` as its PORCA discs.
+    """
+
+    def __init__(self, scenario: Scenario, rng: np.random.Generator, config: CrowdConfig = CrowdConfig(),
+                 params: PorcaParams = PorcaParams(), keep_clear: np.ndarray | None = None):
+        self.scenario = scenario
+        self.config = config
+        self.params = params
+        self.cfg = params.as_array()
+        self.rng = rng
+        self.obstacles = polygon_obstacles(scenario.buildings)
+        n = config.n_peds
+        self.stop = scenario.n_intentions - 1
+        self.pos = np.full((n, 2), np.inf)  # unspawned pedestrians block nothing
+        self.vel = np.zeros((n, 2))
+        self.pref = np.zeros((n, 2))
+        self.targets = np.zeros((n, 2))
+        self.patience = np.ones(n)
+        self.intention = np.zeros(n, np.int64)
+        self.stop_until = np.zeros(n)
+        self.time = 0.0
+        self._next_route = 0.0
+        for i in range(n):
+            self._respawn(i, keep_clear)
+        self._reroute()
+
+    def _free_point(self, keep_clear: np.ndarray | None) -> np.ndarray:
+        """A uniformly random road point clear of buildings, other pedestrians and the car."""
+        sc, r = self.scenario, self.params.radius
+        for _ in range(200):
+            p = self.rng.uniform(-sc.half + r, sc.half - r, 2)
+            if sc.clearance_at(p[0], p[1]) < r + 0.1:
+                continue
+            if keep_clear is not None and np.min(np.hypot(*(keep_clear - p).T)) < self.config.spawn_clearance:
+                continue
+            if len(self.pos) and np.min(np.hypot(*(self.pos - p).T)) < 2.5 * r:
+                continue
+            return p
+        return p  # a crowded map: accept an overlap rather than loop forever
+
+    def _new_intention(self, i: int) -> None:
+        k = int(self.rng.integers(self.scenario.n_intentions))
+        self.intention[i] = k
+        if k == self.stop:
+            lo, hi = self.config.stop_time
+            self.stop_until[i] = self.time + self.rng.uniform(lo, hi)
+
+    def _respawn(self, i: int, keep_clear: np.ndarray | None) -> None:
+        self.pos[i] = np.inf  # do not collide with our own old position
+        self.pos[i] = self._free_point(keep_clear)
+        self.vel[i] = 0.0
+        self.patience[i] = 1.0
+        self._new_intention(i)
+
+    def goal_nodes(self) -> np.ndarray:
+        """Roadmap node of each walker's goal, -1 for stoppers."""
+        base = self.scenario.goal_node(0)
+        return np.where(self.intention == self.stop, -1, base + self.intention)
+
+    def _reroute(self) -> None:
+        sc = self.scenario
+        _route_all(sc.clearance, sc.half, RASTER_RES, self.pos, self.goal_nodes(), sc.waypoints,
+                   sc.waypoint_dist, self.params.radius + 0.1, self.targets)
+        self._next_route = self.time + self.config.reroute_period
+
+    def _update_intentions(self, keep_clear: np.ndarray | None) -> bool:
+        """Handle arrivals, map exits and ended stops; True if anybody changed."""
+        sc, changed = self.scenario, False
+        walking = self.intention != self.stop
+        goals = sc.ped_goals[np.where(walking, self.intention, 0)]
+        arrived = walking & (np.hypot(*(goals - self.pos).T) < self.config.goal_reach)
+        outside = np.any(np.abs(self.pos) > sc.half, axis=1)
+        rested = ~walking & (self.time >= self.stop_until)
+        for i in np.flatnonzero(arrived | outside | rested):
+            changed = True
+            if outside[i] or (arrived[i] and self.rng.random() < self.config.respawn_prob):
+                self._respawn(i, keep_clear)
+            else:
+                self._new_intention(i)
+        return changed
+
+    def step(self, dt: float, disc_pos: np.ndarray, disc_vel: np.ndarray, disc_r: np.ndarray) -> None:
+        """Advance the crowd by ``dt`` s around the car given as discs (C, 2), (C, 2), (C,)."""
+        if self._update_intentions(disc_pos) or self.time >= self._next_route:
+            self._reroute()
+        preferred_velocities(self.pos, self.targets, self.intention != self.stop, self.params.pref_speed, self.pref)
+        # A tiny perturbation breaks ORCA's symmetric deadlocks (as RVO2's Blocks example does).
+        pref = self.pref + self.rng.uniform(-1e-4, 1e-4, self.pref.shape)
+        crowd_step(self.pos, self.vel, pref, self.patience, len(self.pos), disc_pos, disc_vel, disc_r,
+                   *self.obstacles, self.cfg, dt)
+        self.time += dt

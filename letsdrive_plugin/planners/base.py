@@ -1,0 +1,64 @@
+"""The interface every planner implements: observe -> command, at its own decision rate."""
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+
+import numpy as np
+
+from sumo_scenarios import Scenario
+
+from ..vehicle import VehicleParams
+
+
+@dataclass(frozen=True)
+class Command:
+    """What the car executes until the next decision: front-wheel angle (rad) and
+    longitudinal acceleration (m/s^2)."""
+
+    steer: float
+    accel: float
+
+
+@dataclass(frozen=True)
+class Observation:
+    """What a planner sees at a decision: time (s), the car (rear-axle x, y in m, yaw in rad,
+    speed in m/s), pedestrian positions and velocities (N, 2) — but not their intentions —
+    and the car's goal point (2,)."""
+
+    time: float
+    car: np.ndarray
+    ped_pos: np.ndarray
+    ped_vel: np.ndarray
+    goal: np.ndarray
+
+
+@dataclass(frozen=True)
+class Task:
+    """The static part of a drive, given to :meth:`Planner.reset`: the map, the car's
+    parameters, its goal (2,) and that goal's roadmap node, and a seed for any randomness."""
+
+    scenario: Scenario
+    vehicle: VehicleParams
+    goal: np.ndarray
+    goal_node: int
+    seed: int
+
+
+class Planner(ABC):
+    """A driving policy.  ``decision_period`` (s) is how often :meth:`act` is called; the
+    command holds in between."""
+
+    name: str = "planner"
+    decision_period: float = 0.1
+
+    def reset(self, task: Task) -> None:
+        self.task = task
+
+    @abstractmethod
+    def act(self, obs: Observation) -> Command:
+        """The command for the next ``decision_period`` seconds."""
+
+    def stats(self) -> dict:
+        """Per-decision statistics of the last :meth:`act` (e.g. a search's tree size)."""
+        return {}

@@ -1,0 +1,72 @@
+"""NH-PORCA, the paper's local collision-avoidance baseline.
+
+The car is a PORCA agent (its discs, the vehicle's share of responsibility) whose preferred
+velocity points at its goal along the roadmap; the velocity is constrained to a cone around
+the current heading (non-holonomic) and executed by pure pursuit toward the point that
+velocity reaches in ``lookahead_time`` seconds.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from sumo_scenarios.scenario import RASTER_RES
+from sumo_scenarios.visibility import route_target
+
+from ..collision import car_discs
+from ..orca import polygon_obstacles
+from ..porca import PorcaParams, vehicle_velocity
+from ..pursuit import pursuit_steer
+from .base import Command, Observation, Planner, Task
+
+
+@dataclass(frozen=True)
+class NHPorcaConfig:
+    """rate_hz: decisions per second.  cone_deg: half-angle of admissible velocity directions
+    around the heading.  lookahead_time (s) and min_lookahead (m): the pure-pursuit target.
+    route_clearance: m the car's centre line keeps from buildings when routing."""
+
+    rate_hz: float = 10.0
+    cone_deg: float = 30.0
+    lookahead_time: float = 1.5
+    min_lookahead: float = 2.0
+    route_clearance: float = 1.2
+
+
+class NHPorca(Planner):
+    name = "nh-porca"
+
+    def __init__(self, config: NHPorcaConfig = NHPorcaConfig(), porca: PorcaParams = PorcaParams()):
+        self.config = config
+        self.porca = porca
+        self.cfg = porca.as_array()
+        self.decision_period = 1.0 / config.rate_hz
+
+    def reset(self, task: Task) -> None:
+        super().reset(task)
+        self.obstacles = polygon_obstacles(task.scenario.buildings)
+        self.offsets, self.radii = task.vehicle.discs()
+
+    def act(self, obs: Observation) -> Command:
+        sc, veh, c = self.task.scenario, self.task.vehicle, self.config
+        x, y, yaw, v = obs.car
+        tx, ty = route_target(sc.clearance, sc.half, RASTER_RES, x, y, self.task.goal_node,
+                              sc.waypoints, sc.waypoint_dist, c.route_clearance)
+        d = math.hypot(tx - x, ty - y)
+        speed = min(veh.max_speed, d)
+        pref = (speed * (tx - x) / max(d, 1e-9), speed * (ty - y) / max(d, 1e-9))
+        disc_pos, disc_vel, _ = car_discs(x, y, yaw, v, self.offsets, self.radii)
+        vx, vy = vehicle_velocity(disc_pos, self.radii, disc_vel[0], pref[0], pref[1], yaw,
+                                  math.radians(c.cone_deg), veh.max_speed, obs.ped_pos, obs.ped_vel,
+                                  len(obs.ped_pos), *self.obstacles, self.cfg, self.decision_period)
+        target_speed = math.hypot(vx, vy)
+        if target_speed > 1e-3:
+            ld = max(c.min_lookahead, target_speed * c.lookahead_time)
+            steer = pursuit_steer(x, y, yaw, x + ld * vx / target_speed, y + ld * vy / target_speed,
+                                  veh.wheelbase, veh.max_steer)
+        else:
+            steer = 0.0
+        accel = float(np.clip((target_speed - v) / self.decision_period, -veh.max_accel, veh.max_accel))
+        return Command(float(steer), accel)

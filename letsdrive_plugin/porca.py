@@ -1,0 +1,270 @@
+"""PORCA (Luo et al. 2018): ORCA for pedestrians among vehicles, as in the authors' code.
+
+Changes to ORCA (``porca-gppn-peers.md`` §2), all switchable through :class:`PorcaParams`:
+
+- the car is a chain of discs (:meth:`VehicleParams.discs`), always a neighbour within
+  ``force_vehicle_dist`` and ranked by its edge distance, with a ``vehicle_horizon_factor``
+  times longer horizon (the authors' code leaks that horizon to later neighbours; we do not);
+- responsibility: a pedestrian takes ``rho(gap)`` of the avoidance toward a vehicle, from
+  ``rho_far`` beyond ``rho_range`` metres of gap to ``rho_near`` at contact; the vehicle takes
+  the rest; pedestrian pairs split 1/2;
+- patience: the LP objective adds ``w * | |v|^2 - |v_pref|^2 |`` (keep speed, detour rather than
+  stop); a nearly stopped pedestrian re-plans with w = 1 / patience; patience decays while it
+  is slow, and while it stays above ``no_backwards_patience`` it may not walk backwards
+  (v . v_pref >= 0);
+- a standing pedestrian in front of a moving car side-steps out of its lane.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, fields
+
+import numpy as np
+from numba import njit
+
+from .orca import agent_line, det, obstacle_lines, solve_velocity
+
+MAX_LINES = 96
+
+
+@dataclass(frozen=True)
+class PorcaParams:
+    """Crowd parameters; defaults from the authors' NH-PORCA demo crowd (dt 0.1 s) and PORCA code.
+
+    Distances in m, times in s, speeds in m/s.
+    """
+
+    neighbor_dist: float = 5.0
+    max_neighbors: int = 5
+    time_horizon: float = 2.5
+    time_horizon_obst: float = 2.5
+    radius: float = 0.25
+    max_speed: float = 2.5
+    pref_speed: float = 1.2
+    vehicle_horizon_factor: float = 10.0
+    force_vehicle_dist: float = 4.0
+    rho_near: float = 0.95
+    rho_far: float = 0.05
+    rho_range: float = 10.0
+    patience_weight: float = 1.0
+    stall_ratio: float = 0.2
+    patience_reset_ratio: float = 0.35
+    patience_decay: float = 0.9
+    no_backwards_patience: float = 0.3
+    max_patience_weight: float = 10.0
+    sidestep_speed: float = 1.5
+    sidestep_lateral: float = 1.05
+    sidestep_margin: float = 1.1
+    # The car as an ORCA agent (used by NH-PORCA): the authors' car-disc settings.
+    car_neighbor_dist: float = 4.0
+    car_max_neighbors: int = 2
+    car_time_horizon: float = 1.0
+    car_time_horizon_obst: float = 2.0
+
+    def __post_init__(self):
+        for f in fields(self):
+            v = getattr(self, f.name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
+                raise ValueError(f"PorcaParams.{f.name} must be a finite number >= 0, got {v!r}")
+        if self.max_neighbors < 1 or self.time_horizon <= 0 or self.time_horizon_obst <= 0:
+            raise ValueError("PorcaParams: max_neighbors >= 1 and positive time horizons are required")
+        if not 0 <= self.rho_far <= self.rho_near <= 1:
+            raise ValueError("PorcaParams: need 0 <= rho_far <= rho_near <= 1")
+
+    def as_array(self) -> np.ndarray:
+        return np.array([float(v) for v in asdict(self).values()])
+
+
+# Indices into PorcaParams.as_array(), in field order.
+(P_NDIST, P_MAXN, P_TAU, P_TAU_OBST, P_RADIUS, P_VMAX, P_VPREF, P_VEH_TAU, P_FORCE, P_RHO_NEAR,
+ P_RHO_FAR, P_RHO_RANGE, P_W, P_STALL, P_RESET, P_DECAY, P_NOBACK, P_WMAX, P_SIDE_V, P_SIDE_LAT,
+ P_SIDE_MARGIN, P_CAR_NDIST, P_CAR_MAXN, P_CAR_TAU, P_CAR_TAU_OBST) = range(25)
+
+
+@njit(cache=True)
+def pedestrian_share(gap, rho_near, rho_far, rho_range):
+    """Pedestrian's responsibility toward a vehicle at edge-to-edge distance ``gap`` (m)."""
+    if gap < 0.0:
+        return rho_near
+    if gap > rho_range:
+        return rho_far
+    return rho_far + (rho_near - rho_far) * (rho_range - gap) / rho_range
+
+
+@njit(cache=True)
+def _insert_neighbour(nb, nb_d, k, cap, j, d):
+    """Insertion into the distance-sorted list nb[:k]; returns the new length (<= cap)."""
+    if k < cap:
+        k += 1
+    elif d >= nb_d[k - 1]:
+        return k
+    pos = k - 1
+    while pos > 0 and nb_d[pos - 1] > d:
+        nb[pos], nb_d[pos] = nb[pos - 1], nb_d[pos - 1]
+        pos -= 1
+    nb[pos], nb_d[pos] = j, d
+    return k
+
+
+@njit(cache=True)
+def _pedestrian_velocity(i, pos, vel, pref, patience, n_peds, veh_pos, veh_vel, veh_r,
+                         ob_pt, ob_next, ob_prev, ob_dir, ob_convex, cfg, dt, lines, scratch, nb, nb_d, result):
+    px, py = pos[i, 0], pos[i, 1]
+    vx, vy = vel[i, 0], vel[i, 1]
+    r = cfg[P_RADIUS]
+    vmax = cfg[P_VMAX]
+    cap = int(cfg[P_MAXN])
+    range_sq = cfg[P_NDIST] * cfg[P_NDIST]
+    # Neighbours: pedestrians j < n_peds, vehicle discs encoded as n_peds + k.
+    k = 0
+    for j in range(n_peds):
+        if j != i:
+            dx, dy = pos[j, 0] - px, pos[j, 1] - py
+            d = dx * dx + dy * dy
+            if d < range_sq:
+                k = _insert_neighbour(nb, nb_d, k, cap, j, d)
+                if k == cap:
+                    range_sq = nb_d[k - 1]
+    n_disc = veh_pos.shape[0]
+    has_vehicle = False
+    for c in range(n_disc):
+        dx, dy = veh_pos[c, 0] - px, veh_pos[c, 1] - py
+        e = max(math.sqrt(dx * dx + dy * dy) - veh_r[c], 0.0)
+        if e * e < range_sq:
+            k = _insert_neighbour(nb, nb_d, k, cap, n_peds + c, e * e)
+    for q in range(k):
+        if nb[q] >= n_peds:
+            has_vehicle = True
+    if n_disc > 0 and not has_vehicle:
+        c = n_disc - 1  # the front disc, as the authors force-insert
+        dx, dy = veh_pos[c, 0] - px, veh_pos[c, 1] - py
+        if dx * dx + dy * dy < cfg[P_FORCE] * cfg[P_FORCE]:
+            nb[k], nb_d[k] = n_peds + c, 0.0
+            k += 1
+            has_vehicle = True
+
+    ox, oy = pref[i, 0], pref[i, 1]
+    # A standing pedestrian in the car's way steps aside, perpendicular to the car's motion.
+    if has_vehicle and ox * ox + oy * oy <= 0.01:
+        cvx, cvy = veh_vel[0, 0], veh_vel[0, 1]
+        cs = math.sqrt(cvx * cvx + cvy * cvy)
+        if cs > 1e-3:
+            ux, uy = cvx / cs, cvy / cs
+            bx, by = px - veh_pos[0, 0], py - veh_pos[0, 1]
+            ahead = bx * ux + by * uy
+            lateral = det(ux, uy, bx, by)
+            reach = veh_pos[n_disc - 1, 0] * ux + veh_pos[n_disc - 1, 1] * uy - (veh_pos[0, 0] * ux + veh_pos[0, 1] * uy)
+            if -0.5 < ahead < reach + 2.0 * cs + cfg[P_SIDE_MARGIN] and abs(lateral) < cfg[P_SIDE_LAT]:
+                side = 1.0 if lateral >= 0.0 else -1.0
+                ox, oy = -uy * side * cfg[P_SIDE_V], ux * side * cfg[P_SIDE_V]
+
+    n = obstacle_lines(px, py, vx, vy, r, vmax, cfg[P_TAU_OBST], ob_pt, ob_next, ob_prev, ob_dir, ob_convex, lines, 0)
+    pref_sp = math.sqrt(ox * ox + oy * oy)
+    if pref_sp > 0.05 and patience[i] > cfg[P_NOBACK]:
+        # No walking backwards: v . v_pref >= 0 (a hard line through the origin).
+        lines[n, 0], lines[n, 1], lines[n, 2], lines[n, 3] = 0.0, 0.0, oy / pref_sp, -ox / pref_sp
+        n += 1
+    n_hard = n
+    inv_dt = 1.0 / dt
+    for q in range(k):
+        if n >= lines.shape[0]:
+            break
+        j = nb[q]
+        if j < n_peds:
+            agent_line(vx, vy, pos[j, 0] - px, pos[j, 1] - py, vx - vel[j, 0], vy - vel[j, 1],
+                       2.0 * r, 1.0 / cfg[P_TAU], inv_dt, 0.5, lines[n])
+        else:
+            c = j - n_peds
+            rx, ry = veh_pos[c, 0] - px, veh_pos[c, 1] - py
+            R = r + veh_r[c]
+            share = pedestrian_share(math.sqrt(rx * rx + ry * ry) - R, cfg[P_RHO_NEAR], cfg[P_RHO_FAR], cfg[P_RHO_RANGE])
+            agent_line(vx, vy, rx, ry, vx - veh_vel[c, 0], vy - veh_vel[c, 1], R,
+                       1.0 / (cfg[P_TAU] * cfg[P_VEH_TAU]), inv_dt, share, lines[n])
+        n += 1
+    solve_velocity(lines, n, n_hard, vmax, ox, oy, cfg[P_W], result, scratch)
+    sp = math.sqrt(result[0] * result[0] + result[1] * result[1])
+    if pref_sp > 0.05 and sp < cfg[P_STALL] * pref_sp:
+        w2 = min(1.0 / max(patience[i], 1e-6), cfg[P_WMAX])
+        solve_velocity(lines, n, n_hard, vmax, ox, oy, w2, result, scratch)
+        sp = math.sqrt(result[0] * result[0] + result[1] * result[1])
+    if pref_sp <= 0.05 or sp >= cfg[P_RESET] * pref_sp:
+        patience[i] = 1.0
+    else:
+        patience[i] *= cfg[P_DECAY]
+
+
+@njit(cache=True)
+def crowd_step(pos, vel, pref, patience, n_peds, veh_pos, veh_vel, veh_r,
+               ob_pt, ob_next, ob_prev, ob_dir, ob_convex, cfg, dt):
+    """One synchronous PORCA step of the first ``n_peds`` pedestrians (in place).
+
+    pos, vel, pref: (N, 2) positions (m), velocities and preferred velocities (m/s).
+    patience: (N,) in (0, 1].  veh_pos, veh_vel, veh_r: (C, 2), (C, 2), (C,) the car's discs
+    (C may be 0).  ob_*: obstacle arrays of :func:`orca.polygon_obstacles`.  cfg:
+    :meth:`PorcaParams.as_array`.  All new velocities are computed from the old state, then
+    every pedestrian moves by v dt.
+    """
+    lines = np.empty((MAX_LINES + ob_pt.shape[0], 4))
+    scratch = np.empty_like(lines)
+    cap = int(cfg[P_MAXN]) + 1
+    nb = np.empty(cap + veh_pos.shape[0], np.int64)
+    nb_d = np.empty(cap + veh_pos.shape[0])
+    new_vel = np.empty((n_peds, 2))
+    result = np.empty(2)
+    for i in range(n_peds):
+        _pedestrian_velocity(i, pos, vel, pref, patience, n_peds, veh_pos, veh_vel, veh_r,
+                             ob_pt, ob_next, ob_prev, ob_dir, ob_convex, cfg, dt, lines, scratch, nb, nb_d, result)
+        new_vel[i, 0], new_vel[i, 1] = result[0], result[1]
+    for i in range(n_peds):
+        vel[i, 0], vel[i, 1] = new_vel[i, 0], new_vel[i, 1]
+        pos[i, 0] += new_vel[i, 0] * dt
+        pos[i, 1] += new_vel[i, 1] * dt
+
+
+@njit(cache=True)
+def vehicle_velocity(disc_pos, disc_r, car_vel, pref_x, pref_y, heading, cone_half_angle, car_max_speed,
+                     ped_pos, ped_vel, n_peds, ob_pt, ob_next, ob_prev, ob_dir, ob_convex, cfg, dt):
+    """The car's PORCA velocity (NH-PORCA): every disc avoids its nearest pedestrians with the
+    vehicle's share 1 - rho, avoids the buildings, and the velocity must lie in a cone of
+    ``cone_half_angle`` around ``heading`` (the non-holonomic constraint).  Returns (vx, vy)."""
+    lines = np.empty((MAX_LINES + 4 * ob_pt.shape[0], 4))
+    scratch = np.empty_like(lines)
+    cvx, cvy = car_vel[0], car_vel[1]
+    # The heading cone: angle(v) >= heading - a and angle(v) <= heading + a.
+    lines[0, 0], lines[0, 1] = 0.0, 0.0
+    lines[0, 2], lines[0, 3] = math.cos(heading - cone_half_angle), math.sin(heading - cone_half_angle)
+    lines[1, 0], lines[1, 1] = 0.0, 0.0
+    lines[1, 2], lines[1, 3] = -math.cos(heading + cone_half_angle), -math.sin(heading + cone_half_angle)
+    n = 2
+    for c in range(disc_pos.shape[0]):
+        if n + ob_pt.shape[0] < lines.shape[0]:
+            n = obstacle_lines(disc_pos[c, 0], disc_pos[c, 1], cvx, cvy, disc_r[c], car_max_speed,
+                               cfg[P_CAR_TAU_OBST], ob_pt, ob_next, ob_prev, ob_dir, ob_convex, lines, n)
+    n_hard = n
+    cap = int(cfg[P_CAR_MAXN])
+    nb = np.empty(cap + 1, np.int64)
+    nb_d = np.empty(cap + 1)
+    r_ped = cfg[P_RADIUS]
+    for c in range(disc_pos.shape[0]):
+        range_sq = cfg[P_CAR_NDIST] ** 2
+        k = 0
+        for j in range(n_peds):
+            dx, dy = ped_pos[j, 0] - disc_pos[c, 0], ped_pos[j, 1] - disc_pos[c, 1]
+            e = max(math.sqrt(dx * dx + dy * dy) - disc_r[c], 0.0)
+            if e * e < range_sq:
+                k = _insert_neighbour(nb, nb_d, k, cap, j, e * e)
+                if k == cap:
+                    range_sq = nb_d[k - 1]
+        for q in range(k):
+            if n >= lines.shape[0]:
+                break
+            j = nb[q]
+            rx, ry = ped_pos[j, 0] - disc_pos[c, 0], ped_pos[j, 1] - disc_pos[c, 1]
+            R = r_ped + disc_r[c]
+            share = 1.0 - pedestrian_share(math.sqrt(rx * rx + ry * ry) - R, cfg[P_RHO_NEAR], cfg[P_RHO_FAR], cfg[P_RHO_RANGE])
+            agent_line(cvx, cvy, rx, ry, cvx - ped_vel[j, 0], cvy - ped_vel[j, 1], R,
+                       1.0 / cfg[P_CAR_TAU], 1.0 / dt, share, lines[n])
+            n += 1
+    result = np.empty(2)
+    solve_velocity(lines, n, n_hard, car_max_speed, pref_x, pref_y, 0.0, result, scratch)
+    return result[0], result[1]

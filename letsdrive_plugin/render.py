@@ -1,0 +1,87 @@
+"""Top-down animation of a recorded drive (GIF through Pillow, MP4 through OpenCV)."""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import cv2
+import numpy as np
+from PIL import Image
+
+from sumo_scenarios import Scenario, UserError
+from sumo_scenarios.render import Canvas, draw_map
+
+from .drive import DriveResult
+from .vehicle import VehicleParams
+
+CAR = (40, 160, 40)
+CAR_HIT = (30, 30, 230)
+PATH = (60, 200, 60)
+STOPPED = (120, 120, 120)
+
+
+def _goal_colours(n: int) -> np.ndarray:
+    hues = np.linspace(0, 150, n, endpoint=False).astype(np.uint8)
+    hsv = np.stack([hues, np.full(n, 200, np.uint8), np.full(n, 220, np.uint8)], 1)[None]
+    return cv2.cvtColor(hsv, cv2.COLOR_HSV2BGR)[0]
+
+
+def drive_frames(scenario: Scenario, result: DriveResult, vehicle: VehicleParams = VehicleParams(),
+                 px_per_m: float = 10.0, every: int = 2, ped_radius: float = 0.25) -> list[np.ndarray]:
+    """RGB frames: map, pedestrians coloured by hidden goal (grey = stop) with a faint line to
+    it, the car's footprint (red while colliding), its path so far and its goal."""
+    if not result.frames:
+        raise UserError("this drive was not recorded; run it with record=True")
+    canvas = Canvas(scenario, px_per_m)
+    base = draw_map(scenario, canvas, annotate=False)
+    colours = _goal_colours(len(scenario.ped_goals))
+    goal = scenario.ego_goals[result.goal_arm]
+    trail = []
+    out = []
+    corners = np.array([[vehicle.front, vehicle.half_width], [-vehicle.rear, vehicle.half_width],
+                        [-vehicle.rear, -vehicle.half_width], [vehicle.front, -vehicle.half_width]])
+    for k, f in enumerate(result.frames):
+        trail.append(f.car[:2])
+        if k % every and k != len(result.frames) - 1:
+            continue
+        img = base.copy()
+        for g, c in zip(scenario.ped_goals, colours):
+            canvas.circle(img, g, 0.4, tuple(int(v) for v in c))
+        canvas.circle(img, goal, 2.0, CAR, thickness=2)
+        if len(trail) > 1:
+            pts = np.round(canvas.px(np.asarray(trail))).astype(np.int32)
+            cv2.polylines(img, [pts], False, PATH, 2, cv2.LINE_AA)
+        for p, it in zip(f.ped_pos, f.intention):
+            colour = STOPPED if it >= len(colours) else tuple(int(v) for v in colours[it])
+            if it < len(colours):
+                a, b = canvas.px(p), canvas.px(scenario.ped_goals[it])
+                cv2.line(img, tuple(int(v) for v in a), tuple(int(v) for v in b), (215, 215, 215), 1, cv2.LINE_AA)
+            canvas.circle(img, p, ped_radius, colour)
+        x, y, yaw, v = f.car
+        rot = np.array([[math.cos(yaw), -math.sin(yaw)], [math.sin(yaw), math.cos(yaw)]])
+        canvas.poly(img, corners @ rot.T + (x, y), CAR_HIT if f.colliding else CAR)
+        cv2.putText(img, f"{scenario.name} {result.planner} seed {result.seed}  t={f.t:5.1f}s v={v:.2f}m/s",
+                    (6, 16), cv2.FONT_HERSHEY_SIMPLEX, 0.42, (0, 0, 0), 1, cv2.LINE_AA)
+        out.append(cv2.cvtColor(img, cv2.COLOR_BGR2RGB))
+    return out
+
+
+def write_animation(frames: list[np.ndarray], path: Path, fps: float = 5.0) -> Path:
+    """Write ``frames`` (RGB) to a .gif or .mp4 file."""
+    path = Path(path)
+    if path.suffix.lower() not in (".gif", ".mp4"):
+        raise UserError(f"cannot write {path}: use a .gif or .mp4 file name")
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        if path.suffix.lower() == ".gif":
+            images = [Image.fromarray(f) for f in frames]
+            images[0].save(path, save_all=True, append_images=images[1:], duration=int(1000 / fps), loop=0, optimize=False)
+        else:
+            h, w = frames[0].shape[:2]
+            writer = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*"mp4v"), fps, (w, h))
+            for f in frames:
+                writer.write(cv2.cvtColor(f, cv2.COLOR_RGB2BGR))
+            writer.release()
+    except OSError as exc:
+        raise UserError(f"cannot write {path}: {exc.strerror or exc}") from None
+    return path

@@ -1,0 +1,99 @@
+"""The libsumo mirror: our crowd and car, pushed into a real SUMO simulation every 0.1 s step.
+
+Our state is the source of truth; SUMO mirrors it (for its outputs, its GUI-free tools and
+users' own SUMO studies).  Poses are pushed with ``moveToXY(keepRoute=2)``, which places an
+agent exactly at (x, y), on or off its lane, during the next ``simulationStep``.  SUMO takes a
+vehicle's *front-bumper centre* and a *navigational* angle (degrees, 0 = north, clockwise).
+
+libsumo holds one simulation per process and silently replaces the first on a second
+``start``; :class:`SumoMirror` refuses that instead.
+"""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import libsumo
+
+from sumo_scenarios import UserError
+
+EGO_ID = "ego"
+EGO_TYPE = "letsdrive_ego"
+
+_active: "SumoMirror | None" = None
+
+
+class SimulationRunning(UserError):
+    """A second SUMO simulation was requested in a process that already runs one."""
+
+
+def navigational_angle(yaw: float) -> float:
+    """SUMO's angle (deg, 0 = north, clockwise) for a yaw (rad, CCW from east)."""
+    return (90.0 - math.degrees(yaw)) % 360.0
+
+
+def front_bumper(x: float, y: float, yaw: float, front: float) -> tuple[float, float]:
+    """The front-bumper centre of a car whose rear axle is at (x, y)."""
+    return x + front * math.cos(yaw), y + front * math.sin(yaw)
+
+
+class SumoMirror:
+    """One SUMO simulation mirroring a car (footprint ``front`` + ``rear`` long) and ``n_peds``
+    persons.  Use as a context manager, or call :meth:`close`."""
+
+    def __init__(self, sumocfg: Path, n_peds: int, seed: int, front: float, rear: float, width: float,
+                 step_length: float = 0.1, extra_args: tuple[str, ...] = ()):
+        global _active
+        if _active is not None:
+            raise SimulationRunning(
+                "a SUMO simulation is already running in this process (libsumo allows one); "
+                "close it first or run the second one in another process"
+            )
+        libsumo.start([
+            "sumo", "-c", str(sumocfg), "--step-length", str(step_length), "--seed", str(int(seed)),
+            "--no-step-log", "--no-warnings", "--duration-log.disable",
+            "--collision.action", "none", "--intermodal-collision.action", "none", *extra_args,
+        ])
+        _active = self
+        self.front = front
+        self.n_peds = n_peds
+        edge = next(e for e in libsumo.edge.getIDList() if not e.startswith(":"))
+        libsumo.vehicletype.copy("DEFAULT_VEHTYPE", EGO_TYPE)
+        libsumo.vehicletype.setLength(EGO_TYPE, front + rear)
+        libsumo.vehicletype.setWidth(EGO_TYPE, width)
+        libsumo.route.add("ego_route", [edge])
+        libsumo.vehicle.add(EGO_ID, "ego_route", typeID=EGO_TYPE)
+        self.ped_ids = [f"ped{i}" for i in range(n_peds)]
+        for pid in self.ped_ids:
+            libsumo.person.add(pid, edge, 0.0)
+            libsumo.person.appendWaitingStage(pid, 1e7)
+        libsumo.simulationStep()
+
+    def push(self, car_x: float, car_y: float, car_yaw: float, ped_pos) -> None:
+        """Place the car (rear-axle pose) and the persons, then advance SUMO by one step."""
+        fx, fy = front_bumper(car_x, car_y, car_yaw, self.front)
+        libsumo.vehicle.moveToXY(EGO_ID, "", 0, fx, fy, angle=navigational_angle(car_yaw), keepRoute=2)
+        for pid, (x, y) in zip(self.ped_ids, ped_pos):
+            libsumo.person.moveToXY(pid, "", float(x), float(y), keepRoute=2)
+        libsumo.simulationStep()
+
+    def read_back(self) -> tuple[tuple[float, float, float], list[tuple[float, float]]]:
+        """SUMO's view: the car's front bumper (x, y, navigational angle) and person positions."""
+        x, y = libsumo.vehicle.getPosition(EGO_ID)
+        return (x, y, libsumo.vehicle.getAngle(EGO_ID)), [libsumo.person.getPosition(p) for p in self.ped_ids]
+
+    @property
+    def time(self) -> float:
+        return libsumo.simulation.getTime()
+
+    def close(self) -> None:
+        global _active
+        if _active is self:
+            libsumo.close()
+            _active = None
+
+    def __enter__(self) -> "SumoMirror":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
