@@ -19,7 +19,7 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from sumo_scenarios import UserError, load_scenario
+from sumo_scenarios import MapSpec, UserError, load_scenario
 from sumo_scenarios.scenario import RASTER_RES
 
 from .collision import car_discs, hits_building, pedestrians_hit
@@ -37,12 +37,12 @@ MIN_COLLISION_SPEED = 1e-3  # m/s; a pedestrian walking into a standing car is n
 class DriveConfig:
     """Everything that defines a drive; with the same values the drive is the same.
 
-    map: a shipped map name or a JSON description path.  planner: a name from
+    map: a shipped map name, a JSON description path, or a :class:`MapSpec`.  planner: a name from
     ``letsdrive_plugin.planners.PLANNERS``.  mirror: "sumo" (libsumo mirror) or "none".
     Times in s, distances in m.
     """
 
-    map: str = "cross-10"
+    map: str | MapSpec = "cross-10"
     planner: str = "nh-porca"
     seed: int = 0
     mirror: str = "sumo"

@@ -1,0 +1,77 @@
+"""Where drives run.  An executor maps a function over jobs and yields ``(job, result)`` as
+each finishes, in any order; the runner only needs that, so a cluster backend (e.g. Ray
+tasks with ``ray.wait``) is one more small class with the same method.
+"""
+from __future__ import annotations
+
+import multiprocessing as mp
+from collections.abc import Callable, Iterable, Iterator
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
+from typing import Any, Protocol
+
+
+class Executor(Protocol):
+    def imap_unordered(self, fn: Callable[[Any], Any], jobs: Iterable[Any]) -> Iterator[tuple[Any, Any]]: ...
+
+
+class SerialExecutor:
+    """Runs every job in this process, one after the other (debugging, tests)."""
+
+    def imap_unordered(self, fn, jobs):
+        for job in jobs:
+            try:
+                result = fn(job)
+            except Exception as exc:  # same contract as the pool: the exception is the result
+                result = exc
+            yield job, result
+
+
+class LocalPoolExecutor:
+    """``workers`` spawned processes, each running one SUMO at a time.
+
+    If a worker dies (killed, out of memory, a SUMO crash) the pool is rebuilt and the jobs
+    that had not finished are resubmitted, up to ``retries`` times each; a job that keeps
+    killing its worker is yielded with a :class:`WorkerDied` result, and a job that raises is
+    yielded with its exception as the result.
+    """
+
+    def __init__(self, workers: int = 1, retries: int = 2):
+        self.workers = workers
+        self.retries = retries
+
+    def imap_unordered(self, fn, jobs):
+        pending = list(jobs)
+        tries = {id(j): 0 for j in pending}
+        ctx = mp.get_context("spawn")
+        while pending:
+            with ProcessPoolExecutor(self.workers, mp_context=ctx) as pool:
+                futures = {pool.submit(fn, j): j for j in pending}
+                broken = False
+                running: set = set()
+                while futures and not broken:
+                    running = {f for f in futures if f.running()} or running
+                    done, _ = wait(futures, return_when=FIRST_COMPLETED)
+                    for fut in done:
+                        job = futures.pop(fut)
+                        try:
+                            result = fut.result()
+                        except BrokenProcessPool:
+                            broken = True
+                            futures[fut] = job
+                            continue
+                        except Exception as exc:  # a failing drive must not stop the others
+                            result = exc
+                        pending.remove(job)
+                        yield job, result
+                if broken:
+                    # Blame the jobs that were running when the worker died.
+                    for fut in (running & futures.keys()) or futures.keys():
+                        tries[id(futures[fut])] += 1
+                    for job in [j for j in pending if tries[id(j)] > self.retries]:
+                        pending.remove(job)
+                        yield job, WorkerDied(f"worker died {tries[id(job)]} times on this job")
+
+
+class WorkerDied(Exception):
+    """Result of a job whose worker process died every time it was tried."""

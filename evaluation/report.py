@@ -1,0 +1,56 @@
+"""summary.md and summary.csv: Table-I-style tables per map set and per map."""
+from __future__ import annotations
+
+import csv
+from collections import defaultdict
+from pathlib import Path
+
+from sumo_scenarios import map_sets
+
+from .metrics import summarize
+
+COLUMNS = ("collision_rate", "success_rate", "time_to_goal", "decelerations", "decision_ms", "decision_ms_p95")
+HEADERS = ("collision rate", "success rate", "time-to-goal (s)", "# decelerations", "decision ms", "decision ms p95")
+
+
+def map_set_of(name: str) -> str:
+    for set_name, names in map_sets().items():
+        if name in names:
+            return set_name
+    return "custom"
+
+
+def _groups(rows: list[dict], per_map: bool) -> dict[tuple, list[dict]]:
+    groups: dict[tuple, list[dict]] = defaultdict(list)
+    for r in rows:
+        where = r["map"] if per_map else map_set_of(r["map"])
+        groups[(where, r["planner"], r.get("settings", ""))].append(r)
+    return dict(sorted(groups.items()))
+
+
+def write_summary(rows: list[dict], out_dir: Path) -> tuple[Path, Path]:
+    """Write ``summary.md`` (two markdown tables) and ``summary.csv`` (one line per group)."""
+    out_dir = Path(out_dir)
+    md = ["# Evaluation summary", "",
+          f"{len(rows)} drives. Rates ± binomial standard error; time-to-goal over successful drives;",
+          "decelerations are braking onsets per drive; decision times are per planner decision.", ""]
+    csv_rows = []
+    for title, per_map in (("Per map set", False), ("Per map", True)):
+        md += [f"## {title}", "", "| " + " | ".join(("map set" if not per_map else "map", "planner", "settings", "drives", *HEADERS)) + " |",
+               "|" + "---|" * (4 + len(HEADERS))]
+        for (where, planner, settings), group in _groups(rows, per_map).items():
+            s = summarize(group)
+            md.append("| " + " | ".join([where, planner, settings or "-", str(len(group))]
+                                        + [s[c].fmt(1 if c in ("time_to_goal", "decelerations") else 3) for c in COLUMNS]) + " |")
+            csv_rows.append({"level": "map" if per_map else "map_set", "where": where, "planner": planner,
+                             "settings": settings, "drives": len(group),
+                             **{f"{c}_{k}": getattr(s[c], k) for c in COLUMNS for k in ("mean", "se", "n")}})
+        md.append("")
+    md_path, csv_path = out_dir / "summary.md", out_dir / "summary.csv"
+    md_path.write_text("\n".join(md))
+    with open(csv_path, "w", newline="") as f:
+        if csv_rows:
+            w = csv.DictWriter(f, fieldnames=list(csv_rows[0]))
+            w.writeheader()
+            w.writerows(csv_rows)
+    return md_path, csv_path

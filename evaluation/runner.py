@@ -1,0 +1,93 @@
+"""Batch runs: the jobs of an evaluation, the worker function, and the resumable loop.
+
+Episode ``i`` of every planner drives map ``maps[i % len(maps)]`` with seed ``base_seed + i``,
+so planners are compared on the same drives, and any row can be replayed with
+``letsdrive drive --map MAP --planner PLANNER --seed SEED``.
+"""
+from __future__ import annotations
+
+import sys
+import time
+from dataclasses import dataclass
+from importlib.metadata import PackageNotFoundError, version
+from pathlib import Path
+
+from tqdm import tqdm
+
+from sumo_scenarios import MapSpec
+
+from .executors import Executor, LocalPoolExecutor, SerialExecutor
+from .report import write_summary
+from .store import EpisodeStore, episode_key
+
+
+@dataclass(frozen=True)
+class EpisodeJob:
+    """One drive to run on the map ``spec``."""
+
+    spec: MapSpec
+    planner: str
+    seed: int
+    mirror: str = "sumo"
+    n_peds: int = 60
+    max_time: float = 120.0
+
+    @property
+    def settings(self) -> str:
+        """The settings that change a drive's outcome (the mirror does not)."""
+        return f"peds={self.n_peds},max_time={self.max_time:g}"
+
+    def key(self) -> tuple:
+        return episode_key({"map": self.spec.name, "planner": self.planner, "seed": self.seed, "settings": self.settings})
+
+
+def make_jobs(maps: list[MapSpec], planners: list[str], episodes: int, base_seed: int = 0, **drive) -> list[EpisodeJob]:
+    """``episodes`` drives per planner, cycling over ``maps``."""
+    return [EpisodeJob(maps[i % len(maps)], p, base_seed + i, **drive) for p in planners for i in range(episodes)]
+
+
+def _package_version() -> str:
+    try:
+        return version("letsdrive")
+    except PackageNotFoundError:
+        return "unknown"
+
+
+def run_episode(job: EpisodeJob) -> dict:
+    """Worker entry point: run the drive of ``job`` and return its row."""
+    from letsdrive_plugin.crowd import CrowdConfig
+    from letsdrive_plugin.drive import DriveConfig, run_drive
+
+    t0 = time.perf_counter()
+    result = run_drive(DriveConfig(map=job.spec, planner=job.planner, seed=job.seed, mirror=job.mirror,
+                                   max_time=job.max_time, crowd=CrowdConfig(n_peds=job.n_peds)))
+    row = result.row()
+    row.update(settings=job.settings, mirror=job.mirror, version=_package_version(),
+               wall_s=time.perf_counter() - t0)
+    return row
+
+
+def run_evaluation(jobs: list[EpisodeJob], out_dir: Path, workers: int = 1, executor: Executor | None = None,
+                   progress: bool = True) -> list[dict]:
+    """Run the jobs not yet in ``out_dir/episodes.jsonl``, appending each row as it finishes,
+    then rewrite the summaries.  Returns the rows of ``jobs`` (old and new)."""
+    out_dir = Path(out_dir)
+    store = EpisodeStore(out_dir / "episodes.jsonl")
+    done = store.load()
+    todo = [j for j in jobs if j.key() not in done]
+    executor = executor or (SerialExecutor() if workers == 1 else LocalPoolExecutor(workers))
+    failures = []
+    with tqdm(total=len(jobs), initial=len(jobs) - len(todo), unit="drive", disable=not progress,
+              file=sys.stderr, dynamic_ncols=True) as bar:
+        for job, result in executor.imap_unordered(run_episode, todo):
+            if isinstance(result, BaseException):
+                failures.append((job, result))
+            elif job.key() not in done:
+                store.append(result)
+                done[job.key()] = result
+            bar.update()
+    for job, exc in failures:
+        print(f"drive failed: map={job.spec.name} planner={job.planner} seed={job.seed}: {exc!r}", file=sys.stderr)
+    rows = [done[j.key()] for j in jobs if j.key() in done]
+    write_summary(list(store.load().values()), out_dir)
+    return rows

@@ -1,0 +1,45 @@
+"""The ``letsdrive`` entry point: a thin dispatcher.  Each package owns its subcommands,
+which are imported only when called, so ``letsdrive drive`` never loads the evaluation or
+training code."""
+from __future__ import annotations
+
+import sys
+from importlib import import_module
+
+COMMANDS = {
+    "maps": ("sumo_scenarios.cli", "list the map sets or render a map"),
+    "drive": ("letsdrive_plugin.drive_cli", "run one seeded drive, optionally rendered to a GIF/MP4"),
+    "evaluate": ("evaluation.cli", "batch-evaluate planners over map sets (resumable)"),
+    "bench": ("letsdrive_plugin.bench", "micro- and macro-benchmarks (porca, drive)"),
+}
+
+
+def _usage() -> str:
+    lines = ["usage: letsdrive COMMAND [options]   (letsdrive COMMAND -h for a command's options)", "", "commands:"]
+    lines += [f"  {name:10s} {help_}" for name, (_, help_) in COMMANDS.items()]
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
+    if not argv or argv[0] in ("-h", "--help"):
+        print(_usage())
+        return 0
+    name, rest = argv[0], argv[1:]
+    if name not in COMMANDS:
+        print(f"letsdrive: error: unknown command {name!r}; commands: {', '.join(COMMANDS)}", file=sys.stderr)
+        return 2
+    from sumo_scenarios.errors import UserError
+
+    try:
+        return int(import_module(COMMANDS[name][0]).main(rest) or 0)
+    except UserError as exc:
+        print(f"letsdrive {name}: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"letsdrive {name}: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,52 @@
+"""``letsdrive drive``: one seeded drive, printed as a JSON row and optionally animated."""
+from __future__ import annotations
+
+import json
+from dataclasses import replace
+
+from sumo_scenarios import UserError
+from sumo_scenarios.errors import ArgumentParser
+
+from .planners import PLANNERS
+
+
+def drive_parser() -> ArgumentParser:
+    p = ArgumentParser(prog="letsdrive drive", description="Run one drive through a SUMO crowd scenario.")
+    p.add_argument("--map", default="cross-10", help="map name (letsdrive maps) or a JSON map description")
+    p.add_argument("--planner", default="nh-porca", help=f"one of: {', '.join(PLANNERS)}")
+    p.add_argument("--seed", type=int, default=0, help="drive seed: start, goal and crowd")
+    p.add_argument("--mirror", default="sumo", help="sumo (libsumo mirror, default) or none")
+    p.add_argument("--peds", type=int, default=None, help="pedestrians on the map (default 60)")
+    p.add_argument("--max-time", type=float, default=120.0, help="seconds before a timeout")
+    p.add_argument("--stop-on-collision", action="store_true", help="end the drive at the first collision")
+    p.add_argument("--render", default=None, metavar="FILE", help="write an animation (.gif or .mp4)")
+    p.add_argument("--fps", type=float, default=10.0, help="animation frames per second")
+    return p
+
+
+def main(argv: list[str]) -> int:
+    args = drive_parser().parse_args(argv)
+    from .crowd import CrowdConfig
+    from .drive import DriveConfig, run_drive
+
+    try:
+        config = DriveConfig(map=args.map, planner=args.planner, seed=args.seed, mirror=args.mirror,
+                             max_time=args.max_time, stop_on_collision=args.stop_on_collision,
+                             record=args.render is not None)
+        if args.peds is not None:
+            config = replace(config, crowd=CrowdConfig(n_peds=args.peds))
+    except ValueError as exc:
+        raise UserError(str(exc)) from None
+    if args.render and not args.render.lower().endswith((".gif", ".mp4")):
+        raise UserError(f"--render {args.render}: use a .gif or .mp4 file name")
+    result = run_drive(config)
+    print(json.dumps(result.row()))
+    if args.render:
+        from sumo_scenarios import load_scenario
+
+        from .render import drive_frames, write_animation
+
+        step = max(1, int(round(1.0 / (args.fps * config.sim_dt))))
+        frames = drive_frames(load_scenario(config.map), result, config.vehicle, every=step)
+        print(write_animation(frames, args.render, fps=args.fps))
+    return 0
