@@ -10,12 +10,12 @@ more than 1 mm), so SUMO's copy of our crowd is faithful.
 from __future__ import annotations
 
 import json
+import math
 import os
 import shutil
 import subprocess
 import tempfile
 from pathlib import Path
-from xml.sax.saxutils import quoteattr
 
 import sumolib
 
@@ -23,7 +23,7 @@ from .errors import NetworkError
 from .spec import MapSpec, arm_polyline
 
 SUMO_VERSION = "1.28.0"
-GENERATOR_VERSION = "1"
+GENERATOR_VERSION = "4"
 NETCONVERT_OPTIONS = (
     "--no-turnarounds",
     "--offset.disable-normalization",
@@ -42,23 +42,34 @@ def _fmt(p: tuple[float, float]) -> str:
 
 
 def plain_xml(spec: MapSpec) -> tuple[str, str]:
-    """The ``.nod.xml`` and ``.edg.xml`` texts for ``spec``: one centre node, one dead end per arm,
-    an in-edge and an out-edge per arm with ``lanes`` lanes of ``width / (2 lanes)`` metres."""
+    """The ``.nod.xml`` and ``.edg.xml`` texts for ``spec``: a centre node ``C``, a node per via
+    point and a dead end ``A<i>`` per arm; per straight segment an in- and an out-edge with
+    ``lanes`` lanes of ``width / (2 lanes)`` metres (``A<i>_in``/``A<i>_out`` at the map edge)."""
     nodes = [
         f'  <node id="C" x="{spec.center[0]:.3f}" y="{spec.center[1]:.3f}" type="priority" '
         f'radius="{spec.corner_radius:.3f}"/>'
     ]
     edges = []
     for i, arm in enumerate(spec.arms):
+        # One straight edge pair per polyline segment: SUMO re-projects remote-controlled
+        # persons on multi-segment lanes inexactly, on straight ones exactly.
         line = arm_polyline(spec, i)
-        end = line[-1]
-        nodes.append(f'  <node id="A{i}" x="{end[0]:.3f}" y="{end[1]:.3f}" type="dead_end"/>')
+        # Run the road one width past the map edge: clipped to the square, an oblique arm then
+        # ends along the edge instead of in a square cap that leaves a corner unpaved.
+        (x0, y0), (x1, y1) = line[-2], line[-1]
+        seg = math.hypot(x1 - x0, y1 - y0)
+        line[-1] = (x1 + (x1 - x0) / seg * arm.width, y1 + (y1 - y0) / seg * arm.width)
+        ids = ["C"] + [f"A{i}v{k}" for k in range(len(line) - 2)] + [f"A{i}"]
+        for node, (x, y) in zip(ids[1:], line[1:]):
+            kind = "dead_end" if node == ids[-1] else "priority"
+            nodes.append(f'  <node id="{node}" x="{x:.3f}" y="{y:.3f}" type="{kind}"/>')
         lane_width = arm.width / (2 * arm.lanes)
-        out_shape = " ".join(_fmt(p) for p in line)
-        in_shape = " ".join(_fmt(p) for p in reversed(line))
         common = f'numLanes="{arm.lanes}" width="{lane_width:.3f}" speed="13.9"'
-        edges.append(f'  <edge id="A{i}_in" from="A{i}" to="C" {common} shape={quoteattr(in_shape)}/>')
-        edges.append(f'  <edge id="A{i}_out" from="C" to="A{i}" {common} shape={quoteattr(out_shape)}/>')
+        for k in range(len(ids) - 1):
+            inner, outer = ids[k], ids[k + 1]
+            suffix = "" if outer == ids[-1] else str(k)
+            edges.append(f'  <edge id="A{i}_in{suffix}" from="{outer}" to="{inner}" {common}/>')
+            edges.append(f'  <edge id="A{i}_out{suffix}" from="{inner}" to="{outer}" {common}/>')
     return ("<nodes>\n" + "\n".join(nodes) + "\n</nodes>\n", "<edges>\n" + "\n".join(edges) + "\n</edges>\n")
 
 

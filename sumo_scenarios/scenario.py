@@ -20,7 +20,7 @@ from shapely.ops import unary_union
 from .catalog import get_map
 from .errors import NetworkError
 from .netbuild import build_network
-from .spec import MapSpec, arm_polyline
+from .spec import MapSpec, arm_polyline, ray_to_boundary
 from .visibility import segment_clear
 
 RASTER_RES = 0.1  # m per pixel of the road mask / clearance field
@@ -196,10 +196,11 @@ def load_scenario(name_or_path: str | MapSpec) -> Scenario:
     for i, arm in enumerate(spec.arms):
         line = arm_polyline(spec, i)
         (x1, y1), (x0, y0) = line[-1], line[-2]
-        nx, ny = -(y1 - y0), x1 - x0
-        norm = math.hypot(nx, ny)
+        seg = math.hypot(x1 - x0, y1 - y0)
+        ux, uy = (x1 - x0) / seg, (y1 - y0) / seg
         off = arm.width / 2 - GOAL_EDGE_INSET
-        goals += [(x1 + nx / norm * off, y1 + ny / norm * off), (x1 - nx / norm * off, y1 - ny / norm * off)]
+        # Where each kerb-side line (parallel to the arm, ``off`` from its centre) meets the edge.
+        goals += [ray_to_boundary(x0 - uy * side, y0 + ux * side, ux, uy, h) for side in (off, -off)]
         starts.append(_arm_point(line, EGO_INSET, arm.width / 4, inward=True))
         ego_goals.append(_arm_point(line, EGO_INSET, arm.width / 4, inward=False)[:2])
     clearance = _clearance(road, h)

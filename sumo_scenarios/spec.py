@@ -123,18 +123,17 @@ class MapSpec:
             raise MapSpecError(f"map {self.name}: arms must leave at least 25 degrees apart at the map edge")
 
 
+def ray_to_boundary(x0: float, y0: float, dx: float, dy: float, half: float) -> tuple[float, float]:
+    """Where the ray from (x0, y0) along the unit (dx, dy) leaves the square [-half, half]^2."""
+    ts = [((half if d > 0 else -half) - p) / d for d, p in ((dx, x0), (dy, y0)) if abs(d) > 1e-12]
+    t = min(t for t in ts if t > 0)
+    return x0 + t * dx, y0 + t * dy
+
+
 def arm_polyline(spec: MapSpec, i: int) -> list[tuple[float, float]]:
     """Centre line of arm ``i`` from the junction centre to its end on the map boundary (m)."""
     arm = spec.arms[i]
     pts = [spec.center, *arm.via]
-    x0, y0 = pts[-1]
-    dx, dy = math.cos(math.radians(arm.heading_deg)), math.sin(math.radians(arm.heading_deg))
-    h = spec.half
-    # Distance along (dx, dy) from the last point to the square's boundary.
-    ts = []
-    for d, p in ((dx, x0), (dy, y0)):
-        if abs(d) > 1e-12:
-            ts.append(((h if d > 0 else -h) - p) / d)
-    t = min(t for t in ts if t > 0)
-    pts.append((x0 + t * dx, y0 + t * dy))
+    a = math.radians(arm.heading_deg)
+    pts.append(ray_to_boundary(*pts[-1], math.cos(a), math.sin(a), spec.half))
     return pts

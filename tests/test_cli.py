@@ -1,0 +1,70 @@
+"""Bad input: one clear error line and a non-zero exit, never a traceback."""
+import json
+
+import pytest
+
+
+def one_error_line(proc):
+    lines = [l for l in proc.stderr.splitlines() if l.strip()]
+    assert proc.returncode == 2, proc.stderr
+    assert len(lines) == 1 and "error" in lines[0] and "Traceback" not in proc.stderr, proc.stderr
+    return lines[0]
+
+
+@pytest.mark.parametrize("args, needle", [
+    (["drive", "--map", "atlantis"], "unknown map"),
+    (["drive", "--planner", "autopilot"], "unknown planner"),
+    (["drive", "--mirror", "gui"], "mirror"),
+    (["drive", "--peds", "-1"], "n_peds"),
+    (["drive", "--render", "out.avi"], ".gif or .mp4"),
+    (["evaluate", "--planners", "nh-porca,autopilot", "--out", "x"], "unknown planner"),
+    (["evaluate", "--episodes", "0", "--out", "x"], "episodes"),
+    (["maps", "render", "atlantis"], "unknown map"),
+    (["bench", "porca", "--agents", "0"], "agents"),
+    (["fly"], "unknown command"),
+])
+def test_bad_input_gives_one_error_line(cli, args, needle):
+    assert needle in one_error_line(cli(*args))
+
+
+def test_invalid_map_description(cli, tmp_path):
+    bad = tmp_path / "wide.json"
+    bad.write_text(json.dumps({"name": "wide", "arms": [{"heading_deg": 0, "width": 50}, {"heading_deg": 180, "width": 8}]}))
+    assert "wide" in one_error_line(cli("drive", "--map", str(bad), "--mirror", "none"))
+    broken = tmp_path / "broken.json"
+    broken.write_text("{not json")
+    assert "not valid JSON" in one_error_line(cli("maps", "render", str(broken)))
+
+
+def test_unwritable_output_directory(cli, tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    assert "cannot write" in one_error_line(cli("evaluate", "--maps", "cross-10", "--out", blocker / "sub"))
+
+
+def test_maps_json_and_render(cli, tmp_path):
+    out = json.loads(cli("maps", "--json").stdout)
+    assert set(out) == {"train", "test"} and len(out["train"]) == 12
+    png = tmp_path / "map.png"
+    assert cli("maps", "render", "y-12", "-o", png).returncode == 0
+    import cv2
+
+    img = cv2.imread(str(png))
+    assert img.shape[0] == img.shape[1] == 480 and len(set(map(tuple, img.reshape(-1, 3)[::97]))) > 3
+
+
+def test_drive_renders_an_animation(cli, tmp_path):
+    gif = tmp_path / "drive.gif"
+    proc = cli("drive", "--map", "cross-10", "--seed", "2", "--max-time", "8", "--render", gif)
+    assert proc.returncode == 0, proc.stderr
+    row = json.loads(proc.stdout.splitlines()[0])
+    assert row["map"] == "cross-10" and row["seed"] == 2
+    from PIL import Image
+
+    with Image.open(gif) as im:
+        assert im.n_frames >= 70
+
+
+def test_bench_porca_json(cli):
+    out = json.loads(cli("bench", "porca", "--agents", "20", "--steps", "20", "--json").stdout)
+    assert out["agents"] == 20 and out["us_per_step"] > 0

@@ -1,0 +1,61 @@
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from letsdrive_plugin.crowd import CrowdConfig
+from letsdrive_plugin.drive import DriveConfig, run_drive
+from sumo_scenarios import UserError, load_scenario
+
+SHORT = DriveConfig(map="t-12", seed=3, max_time=25.0, mirror="none")
+
+
+def test_same_seed_gives_the_same_drive_bit_for_bit():
+    a = run_drive(replace(SHORT, record=True))
+    b = run_drive(replace(SHORT, record=True))
+    assert [f.car.tobytes() for f in a.frames] == [f.car.tobytes() for f in b.frames]
+    assert [f.ped_pos.tobytes() for f in a.frames] == [f.ped_pos.tobytes() for f in b.frames]
+    other = run_drive(replace(SHORT, seed=4, record=True))
+    assert other.frames[-1].ped_pos.tobytes() != a.frames[-1].ped_pos.tobytes()
+
+
+def test_sumo_mirror_does_not_change_the_drive():
+    a = run_drive(SHORT).row()
+    b = run_drive(replace(SHORT, mirror="sumo")).row()
+    for key in ("decision_ms_mean", "decision_ms_p95"):
+        a.pop(key), b.pop(key)
+    assert a == b
+
+
+def test_crowd_stays_on_the_road_and_keeps_its_density():
+    r = run_drive(replace(SHORT, max_time=40.0, record=True))
+    sc = load_scenario(SHORT.map)
+    for f in r.frames[::10]:
+        inside = np.all(np.abs(f.ped_pos) < sc.half, axis=1)
+        clear = [sc.clearance_at(x, y) for x, y in f.ped_pos[inside]]
+        assert min(clear) > 0.0  # nobody inside a building
+        assert len(f.ped_pos) == CrowdConfig().n_peds
+    assert r.mean_peds_near >= 15  # a crowd around the car, as in the paper's scenes
+
+
+def test_drive_ends_at_the_goal_and_records_the_outcome():
+    r = run_drive(DriveConfig(map="cross-10", seed=0, mirror="none", crowd=CrowdConfig(n_peds=0)))
+    assert r.outcome == "success" and r.success and r.time_to_goal == r.time
+    assert not r.collision and r.decisions > 0
+    assert 10.0 < r.time < 40.0
+
+
+def test_stop_on_collision_ends_the_drive():
+    # A wall of standing pedestrians right in front of the car's start.
+    r = run_drive(DriveConfig(map="cross-10", seed=0, mirror="none", stop_on_collision=True,
+                              crowd=CrowdConfig(n_peds=300, spawn_clearance=0.0)))
+    assert r.outcome == "collision" and r.collision
+
+
+def test_bad_drive_settings_are_rejected():
+    with pytest.raises(UserError, match="mirror"):
+        DriveConfig(mirror="traci")
+    with pytest.raises(UserError, match="seed"):
+        DriveConfig(seed=-1)
+    with pytest.raises(UserError, match="unknown planner"):
+        run_drive(replace(SHORT, planner="magic"))

@@ -1,0 +1,95 @@
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+from evaluation.executors import LocalPoolExecutor, WorkerDied
+from evaluation.metrics import summarize
+from evaluation.store import EpisodeStore
+
+ROW = {"map": "m", "planner": "p", "seed": 0, "settings": "s", "success": True, "collision": False,
+       "time_to_goal": 20.0, "decelerations": 3, "decision_ms_mean": 1.0, "decision_ms_p95": 2.0}
+
+
+def test_store_drops_a_torn_last_line_and_never_double_counts(tmp_path):
+    store = EpisodeStore(tmp_path / "episodes.jsonl")
+    store.append(ROW)
+    store.append(dict(ROW, seed=1))
+    store.append(dict(ROW, seed=1, success=False))  # a duplicate of seed 1: the first one counts
+    with open(store.path, "a") as f:
+        f.write('{"map": "m", "planner": "p", "se')  # killed mid-write
+    rows = store.load()
+    assert sorted(k[2] for k in rows) == [0, 1] and rows[("m", "p", 1, "s")]["success"]
+    assert store.path.read_text().endswith("}\n")  # repaired
+    store.append(dict(ROW, seed=2))
+    assert len(store.load()) == 3
+
+
+def test_metrics_follow_the_paper_definitions():
+    rows = [dict(ROW, seed=i, success=i % 4 != 0, collision=i % 5 == 0, time_to_goal=10.0 + i if i % 4 else None)
+            for i in range(20)]
+    s = summarize(rows)
+    assert s["success_rate"].mean == pytest.approx(15 / 20) and s["collision_rate"].mean == pytest.approx(4 / 20)
+    assert s["time_to_goal"].n == 15  # over successful drives only
+    assert s["success_rate"].se == pytest.approx((0.75 * 0.25 / 20) ** 0.5)
+
+
+def die_once(job):
+    """Kills its worker the first time it sees job 3 (a marker file remembers)."""
+    marker, value = job
+    if value == 3 and not os.path.exists(marker):
+        open(marker, "w").close()
+        os._exit(1)
+    return value * 10
+
+
+def always_die(job):
+    os._exit(1)
+
+
+def test_pool_survives_a_killed_worker(tmp_path):
+    marker = str(tmp_path / "died")
+    jobs = [(marker, v) for v in range(6)]
+    results = dict(LocalPoolExecutor(workers=2).imap_unordered(die_once, jobs))
+    assert {job[1]: r for job, r in results.items()} == {v: v * 10 for v in range(6)}
+    assert os.path.exists(marker)
+
+
+def test_a_job_that_always_kills_its_worker_is_reported(tmp_path):
+    out = list(LocalPoolExecutor(workers=1, retries=1).imap_unordered(always_die, [1]))
+    assert len(out) == 1 and isinstance(out[0][1], WorkerDied)
+
+
+def test_killed_evaluation_resumes_without_losing_or_repeating_drives(tmp_path):
+    out = tmp_path / "run"
+    cmd = [sys.executable, "-m", "letsdrive_plugin.cli", "evaluate", "--maps", "cross-10,t-08", "--episodes", "8",
+           "--workers", "2", "--mirror", "none", "--out", str(out), "--no-progress"]
+    proc = subprocess.Popen(cmd, start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    log = out / "episodes.jsonl"
+    deadline = time.time() + 240
+    while time.time() < deadline and proc.poll() is None:
+        if log.exists() and len(log.read_text().splitlines()) >= 2:
+            break
+        time.sleep(0.05)
+    os.killpg(proc.pid, signal.SIGKILL)  # the runner and its workers, mid-run
+    proc.wait()
+    before = [json.loads(l) for l in log.read_text().splitlines() if l.endswith("}")]
+    assert 2 <= len(before) < 8
+    done = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr
+    rows = [json.loads(l) for l in log.read_text().splitlines()]
+    assert sorted(r["seed"] for r in rows) == list(range(8))  # each drive exactly once
+    for old in before:  # finished drives were kept, not rerun
+        assert old in rows
+    assert "| train | nh-porca | peds=60,max_time=120 | 8 |" in (out / "summary.md").read_text()
+    # Any row is reproduced by a single drive with its seed.
+    from letsdrive_plugin.drive import DriveConfig, run_drive
+
+    row = rows[3]
+    again = run_drive(DriveConfig(map=row["map"], planner=row["planner"], seed=row["seed"], mirror="none")).row()
+    for key in ("outcome", "time", "decelerations", "ped_collisions", "path_length", "start_arm", "goal_arm"):
+        assert again[key] == row[key]
