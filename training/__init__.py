@@ -1,0 +1,2 @@
+"""Expert data collection, datasets, network training and checkpoint export (coming with the
+history-image and expert issues)."""
