@@ -18,7 +18,7 @@ from sumo_scenarios import MapSpec
 
 from .executors import Executor, LocalPoolExecutor, SerialExecutor
 from .report import write_summary
-from .store import EpisodeStore, episode_key
+from letsdrive_plugin.records import EpisodeStore, episode_key
 
 
 @dataclass(frozen=True)

@@ -9,7 +9,7 @@ import pytest
 
 from evaluation.executors import LocalPoolExecutor, WorkerDied
 from evaluation.metrics import summarize
-from evaluation.store import EpisodeStore
+from letsdrive_plugin.records import EpisodeStore
 
 ROW = {"map": "m", "planner": "p", "seed": 0, "settings": "s", "success": True, "collision": False,
        "time_to_goal": 20.0, "decelerations": 3, "decision_ms_mean": 1.0, "decision_ms_p95": 2.0}

@@ -1,4 +1,5 @@
-"""The episode log: one JSON line per finished drive, appended and fsynced as it finishes.
+"""Append-only run logs: one JSON line per finished episode, appended and fsynced as it
+finishes (evaluation drives, benchmark episodes, data-collection shards).
 
 A run killed mid-write leaves at most one partial last line; :meth:`EpisodeStore.load` drops
 it (and truncates the file back to the last full line), and rows are keyed so that a rerun
@@ -19,7 +20,10 @@ def episode_key(row: dict) -> tuple:
 
 
 class EpisodeStore:
-    def __init__(self, path: Path):
+    """Rows keyed by ``key`` (default :func:`episode_key`)."""
+
+    def __init__(self, path: Path, key=episode_key):
+        self.key = key
         self.path = Path(path)
         try:
             self.path.parent.mkdir(parents=True, exist_ok=True)
@@ -42,7 +46,7 @@ class EpisodeStore:
             except json.JSONDecodeError:
                 break
             good_bytes += len(line)
-            rows.setdefault(episode_key(row), row)
+            rows.setdefault(self.key(row), row)
         if good_bytes != len(data):
             with open(self.path, "r+b") as f:
                 f.truncate(good_bytes)

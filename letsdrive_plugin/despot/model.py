@@ -1,0 +1,66 @@
+"""The POMDP interface DESPOT searches.  It knows nothing about driving.
+
+A *particle set* is a 2-D array ``states`` of shape (K, D): one row per particle, one column per
+state variable (any numeric dtype).  Every hook works on a whole set at once, so a model steps
+all K particles of a belief node for one action in one compiled (numba) call.
+"""
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+
+import numpy as np
+
+
+class POMDP(ABC):
+    """A POMDP for :class:`~letsdrive_plugin.despot.solver.Despot`.
+
+    n_actions: actions are ``0 .. n_actions - 1``.  discount: gamma in (0, 1].
+    """
+
+    n_actions: int
+    discount: float
+
+    @abstractmethod
+    def step(self, states: np.ndarray, action: int, randoms: np.ndarray
+             ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Determinised step of every particle.
+
+        states: (K, D).  randoms: (K,) uniforms in [0, 1), one per particle: the same number
+        must give the same outcome.  Returns next states (K, D), rewards (K,) float64,
+        observations (K,) int64 and terminal flags (K,) bool.
+        """
+
+    @abstractmethod
+    def upper_bound(self, states: np.ndarray) -> np.ndarray:
+        """(K,) upper bounds on each particle's optimal value (undiscounted from now)."""
+
+    @abstractmethod
+    def lower_bound(self, states: np.ndarray) -> tuple[np.ndarray, int]:
+        """Closed-form lower bound: (K,) values achievable from each particle, and the action
+        achieving them for the whole set (the node's default move)."""
+
+    def default_action(self, states: np.ndarray, weights: np.ndarray) -> int | None:
+        """Action of the rollout (default) policy for a particle set, or None for no rollout
+        (the closed-form :meth:`lower_bound` is then the node's lower bound)."""
+        return None
+
+    def rollout(self, states: np.ndarray, randoms: np.ndarray) -> tuple[np.ndarray, int] | None:
+        """Optional compiled form of the default-policy rollout: (k,) discounted values of each
+        particle (the closed-form bound added where the rollout stops) and the first action.
+        ``randoms`` (k, T) are the scenarios' streams from the node's depth on; the rollout runs
+        at most T steps.  It must behave as the solver's generic rollout, which is used when
+        this returns None."""
+        return None
+
+    def observation_prob(self, states: np.ndarray, action: int, obs: int) -> np.ndarray:
+        """(K,) likelihood of ``obs`` after ``action`` led to ``states``; needed only by
+        :class:`~letsdrive_plugin.despot.belief.ParticleBelief` between searches."""
+        raise NotImplementedError(f"{type(self).__name__} has no observation_prob for a particle filter")
+
+
+class GenerativeBelief(ABC):
+    """What DESPOT needs from a belief: K particles drawn from it."""
+
+    @abstractmethod
+    def sample(self, k: int, rng: np.random.Generator) -> np.ndarray:
+        """(k, D) particles."""

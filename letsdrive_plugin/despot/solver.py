@@ -1,0 +1,283 @@
+"""DESPOT (Ye, Somani, Hsu & Lee, JAIR 2017): anytime search of a sparse belief tree.
+
+K scenarios (a particle and a fixed stream of random numbers, one per depth) define the tree:
+every action of a belief node steps all its scenarios with their numbers at that depth, and
+the node's children are the observations those scenarios produced.  A trial descends by the
+largest upper bound (plus an optional PUCT prior bonus) and the largest weighted excess
+uncertainty WEU(b) = gap(b) - xi * weight(b) * gap(root), expands leaves, and backs the
+bounds up to the root.  lambda > 0 charges every action node and prunes "blockers" whose
+subtree is not worth more than the default move by the charges it costs.
+
+Guidance (LeTS-Drive, paper eq. 5 and 6) is configuration, not a fork: a :class:`Guidance`
+supplies an action prior for new nodes and/or a value that replaces their default-policy
+lower bound, both for all new nodes of an expansion in one call.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import numpy as np
+
+from .model import POMDP
+from .tree import ActionNode, BeliefNode, backup, update_action, update_belief
+
+PUCT_FORMS = ("ratio", "numerator")
+
+
+@dataclass(frozen=True)
+class DespotConfig:
+    """scenarios: K.  depth: D, the maximum depth.  xi: target gap fraction.  pruning: lambda.
+    time: CPU seconds of trials per search; trials, if set, replaces it by a trial count (the
+    search is then deterministic given its seed).  max_policy_sim_len: rollout steps.
+    puct: the prior bonus constant c (0 = plain DESPOT); puct_form: "ratio" for
+    c pi sqrt(N_b n_b / (N_ba n_ba + 1)) (paper eq. 5, TRO code) or "numerator" for
+    c pi sqrt(N_b n_b) / (N_ba n_ba + 1) (RSS code); visit counts start at ``visit_init``."""
+
+    scenarios: int = 500
+    depth: int = 90
+    xi: float = 0.95
+    pruning: float = 0.0
+    time: float = 1.0
+    trials: int | None = None
+    max_policy_sim_len: int = 90
+    puct: float = 0.0
+    puct_form: str = "ratio"
+    visit_init: float = 1.1
+
+    def __post_init__(self):
+        if not self.time > 0:
+            raise ValueError("DespotConfig.time must be positive")
+        if self.trials is not None and self.trials < 1:
+            raise ValueError("DespotConfig.trials must be >= 1")
+        if self.scenarios < 1 or self.depth < 1 or not 0 <= self.xi <= 1 or self.pruning < 0:
+            raise ValueError("DespotConfig: scenarios, depth >= 1; xi in [0, 1]; pruning >= 0")
+        if self.puct_form not in PUCT_FORMS:
+            raise ValueError(f"DespotConfig.puct_form must be one of {PUCT_FORMS}")
+
+
+class Guidance(Protocol):
+    """Learned guidance; either method may return None to leave that part to DESPOT."""
+
+    def prior(self, nodes: list[BeliefNode]) -> np.ndarray | None:
+        """(n, A) action probabilities for the new nodes."""
+
+    def value(self, nodes: list[BeliefNode]) -> tuple[np.ndarray, np.ndarray] | None:
+        """(n,) expected values (per scenario, discounted from each node on) and (n,) actions,
+        used as the nodes' lower bounds and default moves."""
+
+
+@dataclass
+class SearchStats:
+    """What one search did.  Times in seconds (wall); depths of the nodes trials ended at."""
+
+    trials: int = 0
+    nodes: int = 0
+    max_depth: int = 0
+    mean_depth: float = 0.0
+    root_lower: float = 0.0
+    root_upper: float = 0.0
+    time_model: float = 0.0
+    time_bounds: float = 0.0
+    time_tree: float = 0.0
+    time_total: float = 0.0
+    cpu_time: float = 0.0
+
+
+@dataclass
+class SearchResult:
+    action: int
+    stats: SearchStats
+    root: BeliefNode = field(repr=False)
+
+
+class Despot:
+    """DESPOT over a :class:`POMDP`; one :meth:`search` per decision."""
+
+    def __init__(self, model: POMDP, config: DespotConfig = DespotConfig(), guidance: Guidance | None = None):
+        self.model = model
+        self.config = config
+        self.guidance = guidance
+        self.gamma = model.discount
+
+    # ---- bounds ---------------------------------------------------------------------------
+    def _rollout(self, states: np.ndarray, scenarios: np.ndarray, depth: int, steps: int) -> float:
+        """Weighted value of the default policy from ``depth`` (discounted to that depth), with
+        the policy seeing each observation branch separately."""
+        k = self.config.scenarios
+        if depth >= self.config.depth or steps == 0:
+            return float(self.model.lower_bound(states)[0].sum() / k)
+        action = self.model.default_action(states, np.full(len(states), 1.0 / k))
+        nxt, rewards, obs, terminal = self.model.step(states, action, self.streams[scenarios, depth])
+        value = float(rewards.sum() / k)
+        for idx in _groups(obs, ~terminal):
+            value += self.gamma * self._rollout(nxt[idx], scenarios[idx], depth + 1, steps - 1)
+        return value
+
+    def _default_move(self, node: BeliefNode) -> tuple[float, int]:
+        k, cfg = self.config.scenarios, self.config
+        horizon = min(cfg.max_policy_sim_len, cfg.depth - node.depth)
+        compiled = self.model.rollout(node.states, self.streams[node.scenarios, node.depth:node.depth + horizon])
+        if compiled is not None:
+            return float(compiled[0].sum() / k), int(compiled[1])
+        action = self.model.default_action(node.states, np.full(len(node.states), 1.0 / k))
+        if action is None:
+            values, action = self.model.lower_bound(node.states)
+            return float(values.sum() / k), int(action)
+        return self._rollout(node.states, node.scenarios, node.depth, self.config.max_policy_sim_len), int(action)
+
+    def _init_bounds(self, nodes: list[BeliefNode]) -> None:
+        t0 = time.perf_counter()
+        cfg, k, lam = self.config, self.config.scenarios, self.config.pruning
+        guided = self.guidance.value(nodes) if self.guidance is not None and nodes else None
+        priors = self.guidance.prior(nodes) if self.guidance is not None and nodes else None
+        for i, node in enumerate(nodes):
+            disc = self.gamma ** node.depth
+            if guided is not None:
+                value, action = float(guided[0][i]) * node.weight, int(guided[1][i])
+            else:
+                value, action = self._default_move(node)
+            node.default_value, node.default_action = disc * value, action
+            node.lower = node.default_value
+            node.utility_upper = disc * float(self.model.upper_bound(node.states).sum() / k)
+            node.upper = node.utility_upper - lam
+            if node.upper < node.lower or node.depth >= cfg.depth - 1:
+                node.upper = node.utility_upper = node.lower
+            if priors is not None:
+                node.prior = np.asarray(priors[i], float)
+        self.stats.nodes += len(nodes)
+        self.stats.time_bounds += time.perf_counter() - t0
+
+    # ---- tree operations ------------------------------------------------------------------
+    def _expand(self, node: BeliefNode) -> None:
+        k, lam = self.config.scenarios, self.config.pruning
+        disc = self.gamma ** node.depth
+        randoms = self.streams[node.scenarios, node.depth]
+        actions, new = [], []
+        for a in range(self.model.n_actions):
+            t0 = time.perf_counter()
+            nxt, rewards, obs, terminal = self.model.step(node.states, a, randoms)
+            self.stats.time_model += time.perf_counter() - t0
+            q = ActionNode(node, a, disc * float(rewards.sum() / k) - lam)
+            for idx in _groups(obs, ~terminal):
+                child = BeliefNode(nxt[idx], node.scenarios[idx], len(idx) / k, node.depth + 1, q, int(obs[idx[0]]))
+                q.children[child.obs] = child
+                new.append(child)
+            actions.append(q)
+        self._init_bounds(new)
+        for q in actions:
+            q.lower, q.upper, q.utility_upper = -math.inf, math.inf, math.inf
+            update_action(q, lam)
+        node.children = actions
+
+    def _select_action(self, node: BeliefNode) -> ActionNode:
+        cfg = self.config
+        if node.prior is None or cfg.puct <= 0:
+            return max(node.children, key=lambda q: q.upper)
+        n_b = max(node.weight * cfg.scenarios, cfg.visit_init)
+        big_n = (node.visits + cfg.visit_init) * n_b
+
+        def score(q: ActionNode) -> float:
+            small = (q.visits + cfg.visit_init) * n_b + 1.0
+            ratio = math.sqrt(big_n / small) if cfg.puct_form == "ratio" else math.sqrt(big_n) / small
+            return q.upper + cfg.puct * node.prior[q.action] * ratio * node.weight
+
+        return max(node.children, key=score)
+
+    def _weu(self, node: BeliefNode, root: BeliefNode) -> float:
+        return node.gap - self.config.xi * node.weight * root.gap
+
+    def _find_blocker(self, node: BeliefNode) -> BeliefNode | None:
+        lam, count, cur = self.config.pruning, 1, node
+        while cur is not None:
+            if cur.utility_upper - count * lam <= cur.default_value:
+                return cur
+            count += 1
+            cur = cur.parent.parent if cur.parent is not None else None
+        return None
+
+    def _exploit_blockers(self, node: BeliefNode) -> None:
+        cur = node
+        while cur is not None:
+            blocker = self._find_blocker(cur)
+            if blocker is None:
+                return
+            if cur.parent is None or blocker is cur:
+                cur.collapse()
+            else:
+                for sibling in cur.parent.children.values():
+                    sibling.collapse()
+            backup(cur, self.config.pruning)
+            cur = cur.parent.parent if cur.parent is not None else None
+
+    def _trial(self, root: BeliefNode) -> int:
+        cfg, node = self.config, root
+        while True:
+            node.visits += 1
+            if cfg.pruning > 0:
+                self._exploit_blockers(node)
+            if node.gap <= 0:
+                break
+            if node.children is None:
+                self._expand(node)
+            q = self._select_action(node)
+            q.visits += 1
+            if not q.children:
+                break
+            child = max(q.children.values(), key=lambda b: self._weu(b, root))
+            node = child
+            if node.depth >= cfg.depth or self._weu(node, root) <= 0:
+                break
+        backup(node, cfg.pruning)
+        return node.depth
+
+    # ---- the search -----------------------------------------------------------------------
+    def search(self, particles: np.ndarray, rng: np.random.Generator) -> SearchResult:
+        """Plan from a belief given as K equally weighted particles (K, D) (draw them with the
+        belief's ``sample``); ``rng`` fills the scenarios' random streams."""
+        cfg = self.config
+        wall0, cpu0 = time.perf_counter(), time.process_time()
+        self.stats = SearchStats()
+        self.streams = rng.random((len(particles), cfg.depth + 1))
+        root = BeliefNode(np.asarray(particles), np.arange(len(particles)), len(particles) / cfg.scenarios, 0)
+        self._init_bounds([root])
+        depths = []
+        trials_cpu0 = time.process_time()
+        while root.gap > 1e-6:
+            if cfg.trials is not None:
+                if len(depths) >= cfg.trials:
+                    break
+            elif depths:
+                used = time.process_time() - trials_cpu0
+                if used * (len(depths) + 1) / len(depths) >= cfg.time:
+                    break
+            depths.append(self._trial(root))
+        update_belief(root)
+        action = root.default_action
+        if root.children:
+            best = max(root.children, key=lambda q: q.lower)
+            if best.lower >= root.default_value:
+                action = best.action
+        s = self.stats
+        s.trials = len(depths)
+        s.max_depth = max(depths, default=0)
+        s.mean_depth = float(np.mean(depths)) if depths else 0.0
+        s.root_lower, s.root_upper = root.lower, root.upper
+        s.time_total = time.perf_counter() - wall0
+        s.cpu_time = time.process_time() - cpu0
+        s.time_tree = s.time_total - s.time_model - s.time_bounds
+        return SearchResult(int(action), s, root)
+
+
+def _groups(obs: np.ndarray, keep: np.ndarray) -> list[np.ndarray]:
+    """Indices of the kept particles, grouped by observation (in increasing observation order)."""
+    idx = np.flatnonzero(keep)
+    if len(idx) == 0:
+        return []
+    o = obs[idx]
+    order = np.argsort(o, kind="stable")
+    o_sorted = o[order]
+    cuts = np.flatnonzero(np.diff(o_sorted)) + 1
+    return np.split(idx[order], cuts)
