@@ -4,10 +4,16 @@
   discs on cross-10, after warm-up; the median of repeated timed blocks).
 - ``bench drive --peds N --mirror sumo|none``: simulated seconds per wall second of NH-PORCA
   drives (planner, crowd, collisions and the SUMO mirror all included).
+- ``bench despot --problem P --time T --episodes N``: DESPOT on RockSample / Tag with the
+  authors' settings (K 500, D 90, gamma 0.95, xi 0.95, lambda per problem): mean discounted
+  return +- standard error (sqrt(population variance / N), as the authors' tool), trials per
+  step, decision wall time.  With ``--out FILE`` every episode is a JSON line and a rerun
+  resumes.
 """
 from __future__ import annotations
 
 import json
+import sys
 import time
 from dataclasses import replace
 
@@ -61,6 +67,64 @@ def bench_drive(peds: int, mirror: str, drives: int = 3, map_name: str = "cross-
             "sim_seconds": sim, "wall_seconds": wall, "realtime_factor": sim / wall}
 
 
+def _despot_episode(job: tuple) -> dict:
+    problem, budget, seed, trials = job
+    from .despot import DespotConfig
+    from .despot.episode import run_episode
+    from .despot.problems import PROBLEMS, PRUNING
+
+    config = DespotConfig(time=budget, trials=trials, pruning=PRUNING[problem])
+    r = run_episode(_model(problem), config, seed)
+    return {"problem": problem, "time": budget, "trials_budget": trials, "seed": seed,
+            "return": r.discounted_return, "undiscounted_return": r.undiscounted_return, "steps": r.steps,
+            "trials_per_step": r.trials_per_step, "decision_wall_s": r.decision_wall_s}
+
+
+_MODELS: dict = {}
+
+
+def _model(problem: str):
+    from .despot.problems import PROBLEMS
+
+    if problem not in _MODELS:  # the MDP bounds are computed once per process
+        _MODELS[problem] = PROBLEMS[problem]()
+    return _MODELS[problem]
+
+
+def bench_despot(problem: str, budget: float, episodes: int, workers: int = 1, out: str | None = None,
+                 trials: int | None = None, progress: bool = False) -> dict:
+    import multiprocessing as mp
+
+    from tqdm import tqdm
+
+    from .records import EpisodeStore
+
+    def key(row):
+        return (row["problem"], row["time"], row.get("trials_budget"), row["seed"])
+
+    store = EpisodeStore(out, key=key) if out else None
+    done = store.load() if store else {}
+    jobs = [(problem, budget, seed, trials) for seed in range(episodes)]
+    todo = [j for j in jobs if (j[0], j[1], j[3], j[2]) not in done]
+    rows = [done[(j[0], j[1], j[3], j[2])] for j in jobs if (j[0], j[1], j[3], j[2]) in done]
+    pool = mp.get_context("spawn").Pool(workers) if workers > 1 else None
+    results = pool.imap_unordered(_despot_episode, todo) if pool else map(_despot_episode, todo)
+    try:
+        for row in tqdm(results, total=len(todo), disable=not progress, file=sys.stderr):
+            rows.append(row)
+            if store:
+                store.append(row)
+    finally:
+        if pool:
+            pool.terminate()
+    ret = np.array([r["return"] for r in rows])
+    return {"problem": problem, "time": budget, "trials_budget": trials, "episodes": len(rows),
+            "return_mean": float(ret.mean()), "return_se": float(ret.std() / np.sqrt(len(ret))),
+            "trials_per_step": float(np.mean([r["trials_per_step"] for r in rows])),
+            "decision_wall_s": float(np.mean([r["decision_wall_s"] for r in rows])),
+            "steps_mean": float(np.mean([r["steps"] for r in rows]))}
+
+
 def main(argv: list[str]) -> int:
     p = ArgumentParser(prog="letsdrive bench", description="Speed benchmarks (results go to BENCHMARKS.md).")
     sub = p.add_subparsers(dest="what", required=True)
@@ -73,8 +137,23 @@ def main(argv: list[str]) -> int:
     d.add_argument("--mirror", default="sumo", choices=("sumo", "none"))
     d.add_argument("--drives", type=int, default=3)
     d.add_argument("--json", action="store_true")
+    x = sub.add_parser("despot", help="DESPOT on the classic benchmarks (return, trials per step)")
+    x.add_argument("--problem", required=True, choices=("rocksample-7-8", "rocksample-11-11", "tag", "tiger"))
+    x.add_argument("--time", type=float, default=1.0, help="CPU seconds of search per step")
+    x.add_argument("--trials", type=int, default=None, help="a trial budget instead of --time")
+    x.add_argument("--episodes", type=int, default=20)
+    x.add_argument("--workers", type=int, default=1)
+    x.add_argument("--out", default=None, help="JSON-lines log of episodes; a rerun resumes from it")
+    x.add_argument("--json", action="store_true")
     args = p.parse_args(argv)
-    if args.what == "porca":
+    if args.what == "despot":
+        if args.time <= 0 or args.episodes < 1 or args.workers < 1 or (args.trials is not None and args.trials < 1):
+            p.error("--time must be > 0, --episodes, --workers and --trials >= 1")
+        out = bench_despot(args.problem, args.time, args.episodes, args.workers, args.out, args.trials,
+                           progress=not args.json)
+        text = (f"{args.problem} at {args.time} s/step: return {out['return_mean']:.2f} ± {out['return_se']:.2f} "
+                f"over {out['episodes']} episodes, {out['trials_per_step']:.0f} trials/step")
+    elif args.what == "porca":
         if not 1 <= args.agents <= 2000 or args.steps < 1:
             p.error("--agents must be in [1, 2000] and --steps >= 1")
         out = bench_porca(args.agents, args.steps)

@@ -1,0 +1,163 @@
+import numpy as np
+import pytest
+
+from letsdrive_plugin.despot import Despot, DespotConfig, ParticleBelief
+from letsdrive_plugin.despot.problems import RockSample, Tag, Tiger
+from letsdrive_plugin.despot.problems.tiger import LISTEN, OPEN_LEFT, OPEN_RIGHT
+from letsdrive_plugin.despot.solver import SearchStats
+from letsdrive_plugin.despot.tree import BeliefNode
+
+
+def tiger_value(p_left: float, gamma: float = 0.95, acc: float = 0.85) -> float:
+    """Exact optimal value of Tiger (opening ends the episode) by value iteration on a belief grid."""
+    grid = np.linspace(0, 1, 2001)
+    v = np.zeros_like(grid)
+    for _ in range(400):
+        hear_left = acc * grid + (1 - acc) * (1 - grid)
+        post_l = acc * grid / hear_left
+        post_r = (1 - acc) * grid / (1 - hear_left)
+        listen = -1 + gamma * (hear_left * np.interp(post_l, grid, v) + (1 - hear_left) * np.interp(post_r, grid, v))
+        v = np.maximum.reduce([listen, grid * -100 + (1 - grid) * 10, grid * 10 + (1 - grid) * -100])
+    return float(np.interp(p_left, grid, v))
+
+
+def tiger_particles(p_left: float, k: int) -> np.ndarray:
+    n_left = int(round(p_left * k))
+    return np.array([[0]] * n_left + [[1]] * (k - n_left), np.int64)
+
+
+def search(model, particles, seed=0, **cfg):
+    cfg.setdefault("scenarios", len(particles))
+    return Despot(model, DespotConfig(**cfg)).search(particles, np.random.default_rng(seed))
+
+
+def all_nodes(root):
+    stack = [root]
+    while stack:
+        b = stack.pop()
+        yield b
+        for q in b.children or []:
+            stack.extend(q.children.values())
+
+
+def test_bounds_bracket_the_value_and_the_gap_shrinks():
+    model = Tiger()
+    parts = tiger_particles(0.5, 2000)
+    gaps = []
+    for trials in (1, 5, 40, 300):
+        r = search(model, parts, trials=trials)
+        assert r.stats.root_lower <= r.stats.root_upper + 1e-9
+        gaps.append(r.stats.root_upper - r.stats.root_lower)
+        for b in all_nodes(r.root):
+            assert b.lower <= b.upper + 1e-9
+    assert all(a >= b - 1e-9 for a, b in zip(gaps, gaps[1:])) and gaps[-1] < 0.2 * gaps[0]
+    v = tiger_value(0.5)
+    assert r.stats.root_lower - 0.5 <= v <= r.stats.root_upper + 0.5  # sampling error of 2000 scenarios
+
+
+@pytest.mark.parametrize("p_left, best", [(0.5, LISTEN), (0.97, OPEN_RIGHT), (0.03, OPEN_LEFT)])
+def test_tiger_optimal_action(p_left, best):
+    assert search(Tiger(), tiger_particles(p_left, 500), trials=200).action == best
+
+
+def test_trial_budget_is_deterministic():
+    model = RockSample(7, 8)
+    belief = ParticleBelief(model, model.initial_particles(), np.random.default_rng(0))
+    parts = belief.sample(100, np.random.default_rng(1))
+    a = search(model, parts, seed=5, trials=60)
+    b = search(model, parts, seed=5, trials=60)
+    assert (a.action, a.stats.trials, a.stats.nodes, a.stats.root_lower, a.stats.root_upper) == \
+           (b.action, b.stats.trials, b.stats.nodes, b.stats.root_lower, b.stats.root_upper)
+    from letsdrive_plugin.despot.episode import run_episode
+
+    cfg = DespotConfig(scenarios=50, trials=30)
+    runs = [run_episode(model, cfg, 3, max_steps=15) for _ in range(2)]
+    assert [(r.discounted_return, r.steps, r.trials_per_step) for r in runs][0] == \
+           [(r.discounted_return, r.steps, r.trials_per_step) for r in runs][1]
+
+
+class OneHot:
+    def __init__(self, action, n):
+        self.action, self.n = action, n
+
+    def prior(self, nodes):
+        p = np.zeros((len(nodes), self.n))
+        p[:, self.action] = 1.0
+        return p
+
+    def value(self, nodes):
+        return None
+
+
+def test_puct_prior_steers_the_first_trials():
+    model = Tiger()
+    parts = tiger_particles(0.5, 200)
+    plain = search(model, parts, trials=1)
+    first = [q.action for q in plain.root.children if q.visits]
+    assert first != [OPEN_LEFT]
+    guided = Despot(model, DespotConfig(scenarios=200, trials=3, puct=1000.0), OneHot(OPEN_LEFT, 3))
+    r = guided.search(parts, np.random.default_rng(0))
+    visits = {q.action: q.visits for q in r.root.children}
+    assert visits[OPEN_LEFT] == 3 and visits[LISTEN] == 0
+
+
+class ConstantValue:
+    def __init__(self):
+        self.calls = []
+
+    def prior(self, nodes):
+        return None
+
+    def value(self, nodes):
+        self.calls.append(len(nodes))
+        return np.full(len(nodes), -7.0), np.full(len(nodes), LISTEN)
+
+
+def test_value_initialiser_replaces_the_default_policy_for_new_nodes():
+    guide = ConstantValue()
+    r = Despot(Tiger(), DespotConfig(scenarios=100, trials=4), guide).search(tiger_particles(0.5, 100), np.random.default_rng(0))
+    nodes = list(all_nodes(r.root))
+    assert sum(guide.calls) == len(nodes) == r.stats.nodes
+    assert guide.calls[0] == 1 and all(c > 1 for c in guide.calls[1:])  # the root, then one call per expansion
+    for b in nodes:
+        assert b.default_value == pytest.approx(0.95 ** b.depth * b.weight * -7.0)
+
+
+def test_rocksample_model():
+    m = RockSample(7, 8)
+    s = np.array([[6, 3, 0b1000], [2, 0, 0b0001], [2, 0, 0b0000], [0, 0, 0]], np.int64)
+    _, r, _, t = m.step(s, 1, np.zeros(4))  # East
+    assert r[0] == 10 and t[0] and not t[1:].any()
+    _, r, _, _ = m.step(s, 4, np.zeros(4))  # Sample: good rock 0 at (2, 0), bad, none
+    assert list(r[1:]) == [10, -10, -100]
+    _, r, _, _ = m.step(s, 2, np.zeros(4))  # South into the wall
+    assert list(r[1:]) == [-100, -100, -100]
+    _, _, o, _ = m.step(s[1:2], 5, np.array([0.999]))  # Check rock 0 from its own cell is exact
+    assert o[0] == 1
+    ub, (lb, a) = m.upper_bound(s), m.lower_bound(s)
+    assert a == 1 and np.all(ub >= lb - 1e-9) and len(m.initial_particles()) == 4096
+
+
+def test_tag_compiled_rollout_matches_the_generic_one():
+    class Generic(Tag):
+        def rollout(self, states, randoms):
+            return None
+
+    rng = np.random.default_rng(3)
+    for model_pair in [(Tag(), Generic())]:
+        parts = model_pair[0].initial_particles()[rng.integers(0, 3364, 120)]
+        values = []
+        for m in model_pair:
+            s = Despot(m, DespotConfig(scenarios=120, trials=1))
+            s.streams, s.stats = np.random.default_rng(4).random((120, 91)), SearchStats()
+            values.append(s._default_move(BeliefNode(parts, np.arange(120), 1.0, 0)))
+        assert values[0][1] == values[1][1] and values[0][0] == pytest.approx(values[1][0], abs=1e-9)
+
+
+def test_pruning_keeps_bounds_consistent_on_tag():
+    m = Tag()
+    belief = ParticleBelief(m, m.initial_particles(), np.random.default_rng(0))
+    r = search(m, belief.sample(100, np.random.default_rng(1)), trials=50, pruning=0.01)
+    for b in all_nodes(r.root):
+        assert b.lower <= b.upper + 1e-9
+    assert r.stats.trials >= 1 and 0 <= r.action < 5
