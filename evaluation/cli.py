@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import sys
+from pathlib import Path
 
 from sumo_scenarios import UserError, resolve_maps
 from sumo_scenarios.errors import ArgumentParser
@@ -18,6 +19,7 @@ def main(argv: list[str]) -> int:
     p.add_argument("--max-time", type=float, default=120.0, help="seconds before a timeout")
     p.add_argument("--mirror", default="sumo", choices=("sumo", "none"))
     p.add_argument("--out", required=True, help="output folder (episodes.jsonl, summary.md, summary.csv)")
+    p.add_argument("--trajectories", action="store_true", help="also save every drive's frames to DIR/trajectories/*.npz")
     p.add_argument("--no-progress", action="store_true")
     args = p.parse_args(argv)
     if args.episodes < 1 or args.workers < 1 or args.seed < 0 or not 0 <= args.peds <= 2000 or args.max_time <= 0:
@@ -36,7 +38,8 @@ def main(argv: list[str]) -> int:
     from .runner import make_jobs, run_evaluation
 
     jobs = make_jobs(maps, planners, args.episodes, args.seed, mirror=args.mirror, n_peds=args.peds,
-                     max_time=args.max_time)
+                     max_time=args.max_time,
+                     trajectory_dir=str(Path(args.out) / "trajectories") if args.trajectories else None)
     rows = run_evaluation(jobs, args.out, workers=args.workers, progress=not args.no_progress)
     print(f"{len(rows)}/{len(jobs)} drives in {args.out}/episodes.jsonl; table in {args.out}/summary.md", file=sys.stderr)
     return 0 if len(rows) == len(jobs) else 1

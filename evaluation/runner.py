@@ -12,6 +12,7 @@ from dataclasses import dataclass
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 
+import numpy as np
 from tqdm import tqdm
 
 from sumo_scenarios import MapSpec
@@ -31,6 +32,7 @@ class EpisodeJob:
     mirror: str = "sumo"
     n_peds: int = 60
     max_time: float = 120.0
+    trajectory_dir: str | None = None
 
     @property
     def settings(self) -> str:
@@ -60,11 +62,27 @@ def run_episode(job: EpisodeJob) -> dict:
 
     t0 = time.perf_counter()
     result = run_drive(DriveConfig(map=job.spec, planner=job.planner, seed=job.seed, mirror=job.mirror,
-                                   max_time=job.max_time, crowd=CrowdConfig(n_peds=job.n_peds)))
+                                   max_time=job.max_time, crowd=CrowdConfig(n_peds=job.n_peds),
+                                   record=job.trajectory_dir is not None))
     row = result.row()
     row.update(settings=job.settings, mirror=job.mirror, version=_package_version(),
                wall_s=time.perf_counter() - t0)
+    if job.trajectory_dir is not None:
+        row["trajectory"] = str(save_trajectory(result, Path(job.trajectory_dir)))
     return row
+
+
+def save_trajectory(result, folder: Path) -> Path:
+    """Write a drive's frames as ``MAP-PLANNER-SEED.npz``: t (T,), car (T, 4) rear-axle x, y,
+    yaw, v; ped_pos (T, N, 2); intention (T, N); colliding (T,)."""
+    folder.mkdir(parents=True, exist_ok=True)
+    path = folder / f"{result.map}-{result.planner}-{result.seed}.npz"
+    f = result.frames
+    np.savez_compressed(path, t=np.array([x.t for x in f]), car=np.stack([x.car for x in f]),
+                        ped_pos=np.stack([x.ped_pos for x in f]).astype(np.float32),
+                        intention=np.stack([x.intention for x in f]).astype(np.int16),
+                        colliding=np.array([x.colliding for x in f]))
+    return path
 
 
 def run_evaluation(jobs: list[EpisodeJob], out_dir: Path, workers: int = 1, executor: Executor | None = None,

@@ -93,3 +93,15 @@ def test_killed_evaluation_resumes_without_losing_or_repeating_drives(tmp_path):
     again = run_drive(DriveConfig(map=row["map"], planner=row["planner"], seed=row["seed"], mirror="none")).row()
     for key in ("outcome", "time", "decelerations", "ped_collisions", "path_length", "start_arm", "goal_arm"):
         assert again[key] == row[key]
+
+
+def test_trajectory_files_hold_the_recorded_drive(cli, tmp_path):
+    import numpy as np
+
+    proc = cli("evaluate", "--maps", "t-08", "--episodes", "1", "--max-time", "5", "--mirror", "none",
+               "--trajectories", "--no-progress", "--out", tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    row = json.loads((tmp_path / "episodes.jsonl").read_text())
+    data = np.load(row["trajectory"])
+    assert data["car"].shape == (len(data["t"]), 4) and data["ped_pos"].shape[1:] == (60, 2)
+    assert data["t"][-1] == pytest.approx(row["time"])
