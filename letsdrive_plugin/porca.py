@@ -268,3 +268,26 @@ def vehicle_velocity(disc_pos, disc_r, car_vel, pref_x, pref_y, heading, cone_ha
     result = np.empty(2)
     solve_velocity(lines, n, n_hard, car_max_speed, pref_x, pref_y, 0.0, result, scratch)
     return result[0], result[1]
+
+
+@njit(cache=True)
+def pedestrian_responses(i, prefs, pos, vel, patience, n_peds, veh_pos, veh_vel, veh_r,
+                         ob_pt, ob_next, ob_prev, ob_dir, ob_convex, cfg, dt):
+    """PORCA velocity (G, 2) of pedestrian ``i`` for each candidate preferred velocity in
+    ``prefs`` (G, 2), everybody else as they are: the attentive prediction of the belief."""
+    lines = np.empty((MAX_LINES + ob_pt.shape[0], 4))
+    scratch = np.empty_like(lines)
+    cap = int(cfg[P_MAXN]) + 1
+    nb = np.empty(cap + veh_pos.shape[0], np.int64)
+    nb_d = np.empty(cap + veh_pos.shape[0])
+    result = np.empty(2)
+    pref = np.zeros_like(pos)
+    out = np.empty((prefs.shape[0], 2))
+    for g in range(prefs.shape[0]):
+        pref[i, 0], pref[i, 1] = prefs[g, 0], prefs[g, 1]
+        keep = patience[i]
+        _pedestrian_velocity(i, pos, vel, pref, patience, n_peds, veh_pos, veh_vel, veh_r,
+                             ob_pt, ob_next, ob_prev, ob_dir, ob_convex, cfg, dt, lines, scratch, nb, nb_d, result)
+        patience[i] = keep
+        out[g, 0], out[g, 1] = result[0], result[1]
+    return out

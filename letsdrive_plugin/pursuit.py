@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 from numba import njit
 
 
@@ -20,3 +21,20 @@ def pursuit_steer(x, y, yaw, tx, ty, wheelbase, max_steer):
         return max_steer if alpha > 0 else -max_steer
     steer = math.atan(2.0 * wheelbase * math.sin(alpha) / ld)
     return min(max(steer, -max_steer), max_steer)
+
+
+@njit(cache=True)
+def path_target(path, x, y, start, lookahead):
+    """Pure pursuit along a (P, >=2) path: the index of the path point nearest to (x, y) at or
+    after ``start`` (searching 40 points ahead), and the point ``lookahead`` m further on.
+    Returns (nearest index, target x, target y)."""
+    n = path.shape[0]
+    best, best_d = start, np.inf
+    for i in range(start, min(start + 40, n)):
+        d = math.hypot(path[i, 0] - x, path[i, 1] - y)
+        if d < best_d:
+            best, best_d = i, d
+    j = best
+    while j < n - 1 and math.hypot(path[j, 0] - x, path[j, 1] - y) < lookahead:
+        j += 1
+    return best, path[j, 0], path[j, 1]

@@ -244,15 +244,22 @@ class Despot:
         root = BeliefNode(np.asarray(particles), np.arange(len(particles)), len(particles) / cfg.scenarios, 0)
         self._init_bounds([root])
         depths = []
-        trials_cpu0 = time.process_time()
+        trials_cpu0, trials_wall0 = time.process_time(), time.perf_counter()
+        next_check = 0.0  # wall seconds before which the CPU budget cannot be used up
         while root.gap > 1e-6:
+            n = len(depths)
             if cfg.trials is not None:
-                if len(depths) >= cfg.trials:
+                if n >= cfg.trials:
                     break
-            elif depths:
-                used = time.process_time() - trials_cpu0
-                if used * (len(depths) + 1) / len(depths) >= cfg.time:
-                    break
+            elif n:
+                # CPU time never runs ahead of wall time, so the (slower) CPU clock is read only
+                # once the cheap wall clock says the budget might be reached.
+                wall = time.perf_counter() - trials_wall0
+                if wall >= next_check and wall * (n + 1) / n >= cfg.time:
+                    predicted = (time.process_time() - trials_cpu0) * (n + 1) / n
+                    if predicted >= cfg.time:
+                        break
+                    next_check = wall + (cfg.time - predicted)
             depths.append(self._trial(root))
         update_belief(root)
         action = root.default_action

@@ -9,15 +9,20 @@ from .base import Command, Observation, Planner, Task
 
 PLANNERS = {
     "nh-porca": ("letsdrive_plugin.planners.nh_porca", "NHPorca"),
+    "decoupled-pomdp": ("letsdrive_plugin.planners.pomdp", "decoupled"),
+    "joint-pomdp": ("letsdrive_plugin.planners.pomdp", "joint"),
 }
 
 
-def make_planner(name: str) -> Planner:
-    """A fresh planner with its default configuration."""
+def make_planner(name: str, **config) -> Planner:
+    """A fresh planner; ``config`` overrides fields of its configuration dataclass."""
     if name not in PLANNERS:
         raise UserError(f"unknown planner {name!r}; known planners: {', '.join(PLANNERS)}")
-    module, cls = PLANNERS[name]
-    return getattr(import_module(module), cls)()
+    module, factory = PLANNERS[name]
+    try:
+        return getattr(import_module(module), factory)(**config)
+    except (TypeError, ValueError) as exc:
+        raise UserError(f"bad configuration for planner {name}: {exc}") from None
 
 
 __all__ = ["Command", "Observation", "PLANNERS", "Planner", "Task", "make_planner"]

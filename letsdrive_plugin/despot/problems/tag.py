@@ -105,8 +105,9 @@ def _step(states, action, randoms, move, opponent):
 @njit(cache=True)
 def _mode_mdp_rollout(states, randoms, best, move, opponent, gamma, base):
     """MODE-MDP rollouts of a particle set, split by observation as the generic rollout does:
-    every group of particles with one history plays the MDP action of its most frequent state."""
-    k, horizon = randoms.shape
+    every group of particles with one history plays the MDP action of its most frequent state.
+    ``randoms`` is (T, k), time-major, so each step reads contiguous numbers."""
+    horizon, k = randoms.shape
     n_states = N_CELLS * N_CELLS
     r, o = states[:, 0].copy(), states[:, 1].copy()
     group = np.zeros(k, np.int64)
@@ -115,26 +116,46 @@ def _mode_mdp_rollout(states, randoms, best, move, opponent, gamma, base):
     value = np.zeros(k)
     first = NORTH
     disc = 1.0
+    live = np.empty(k, np.int64)
     for t in range(horizon):
-        counts = np.zeros((n_groups, n_states), np.int64)
-        any_alive = False
+        m = 0
         for i in range(k):
             if alive[i]:
-                counts[group[i], r[i] * N_CELLS + o[i]] += 1
-                any_alive = True
-        if not any_alive:
+                live[m] = i
+                m += 1
+        if m == 0:
             break
         action = np.empty(n_groups, np.int64)
-        for g in range(n_groups):
-            mode = np.argmax(counts[g])  # ties: the smallest state id, as bincount().argmax()
-            action[g] = best[mode // N_CELLS, mode % N_CELLS]
+        if m > 48:
+            counts = np.zeros((n_groups, n_states), np.int64)
+            for q in range(m):
+                i = live[q]
+                counts[group[i], r[i] * N_CELLS + o[i]] += 1
+            for g in range(n_groups):
+                mode = np.argmax(counts[g])  # ties: the smallest state id, as bincount().argmax()
+                action[g] = best[mode // N_CELLS, mode % N_CELLS]
+        else:  # few particles: count pairwise instead of clearing a table of all states
+            best_count = np.zeros(n_groups, np.int64)
+            best_id = np.full(n_groups, n_states, np.int64)
+            for q in range(m):
+                i = live[q]
+                sid = r[i] * N_CELLS + o[i]
+                c = 0
+                for q2 in range(m):
+                    i2 = live[q2]
+                    if group[i2] == group[i] and r[i2] * N_CELLS + o[i2] == sid:
+                        c += 1
+                g = group[i]
+                if c > best_count[g] or (c == best_count[g] and sid < best_id[g]):
+                    best_count[g], best_id[g] = c, sid
+            for g in range(n_groups):
+                action[g] = best[best_id[g] // N_CELLS, best_id[g] % N_CELLS] if best_id[g] < n_states else NORTH
         if t == 0:
             first = action[0]
         relabel = np.full(n_groups * (N_CELLS + 1), -1, np.int64)
         n_next = 0
-        for i in range(k):
-            if not alive[i]:
-                continue
+        for q in range(m):
+            i = live[q]
             a = action[group[i]]
             if a == TAG and r[i] == o[i]:
                 value[i] += disc * 10.0
@@ -142,7 +163,7 @@ def _mode_mdp_rollout(states, randoms, best, move, opponent, gamma, base):
                 continue
             value[i] += disc * (-10.0 if a == TAG else -1.0)
             nr = r[i] if a == TAG else move[r[i], a]
-            o[i] = opponent[r[i], o[i], min(int(randoms[i, t] * 5.0), 4)]
+            o[i] = opponent[r[i], o[i], min(int(randoms[t, i] * 5.0), 4)]
             r[i] = nr
             code = group[i] * (N_CELLS + 1) + (ON_OPPONENT if nr == o[i] else nr)
             if relabel[code] < 0:
@@ -205,7 +226,7 @@ class Tag(POMDP):
         return int(self.best[mode // N_CELLS, mode % N_CELLS])
 
     def rollout(self, states, randoms):
-        return _mode_mdp_rollout(states, np.ascontiguousarray(randoms), self.best, MOVE, OPPONENT,
+        return _mode_mdp_rollout(states, np.ascontiguousarray(randoms.T), self.best, MOVE, OPPONENT,
                                  self.discount, -1.0 / (1.0 - self.discount))
 
     def observation_prob(self, states, action, obs):

@@ -1,0 +1,140 @@
+"""Belief over the pedestrians' hidden intentions (goal or stop) and modes (attentive or
+distracted), updated by Bayes' rule from each observed displacement (authors' RSS tracker,
+``authors-code-facts.md`` §2.7), and the K scenarios DESPOT plans with.
+
+Likelihood of a displacement d over one decision for goal g, mode m:
+[N(angle(d, e); 0, sigma_angle) + floor] x [N(|d| - |e|; 0, sigma_dist) + floor], where the
+expected displacement e is straight toward g at the pedestrian's speed (distracted) or the
+PORCA step toward g with the car and the others present (attentive); "stop" has likelihood
+``stop_likelihood`` if the pedestrian moved less than ``stop_move``, else 0.  A constant
+``smoothing / (2 (G + 1))`` keeps the belief from collapsing.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+from sumo_scenarios import Scenario
+from sumo_scenarios.scenario import RASTER_RES
+from sumo_scenarios.visibility import route_target
+
+from .collision import car_discs
+from .crowd_pomdp import CAR_COLS, PED_COLS
+from .orca import polygon_obstacles
+from .porca import PorcaParams, pedestrian_responses
+from .vehicle import VehicleParams
+
+
+@dataclass(frozen=True)
+class BeliefParams:
+    """Angles in rad, distances in m, speeds in m/s."""
+
+    sigma_angle: float = math.radians(45.0)
+    sigma_dist: float = 0.1
+    floor: float = 0.001
+    stop_likelihood: float = 0.4
+    stop_move: float = 0.02
+    smoothing: float = 0.05
+    speed_gain: float = 0.9
+    respawn_jump: float = 2.0
+    min_walking_speed: float = 0.5
+    range: float = 50.0
+
+
+@njit(cache=True)
+def _walking_directions(pos, goal_nodes, clearance, half, res, waypoints, wdist, min_clear):
+    """(N, G, 2) unit vectors from each pedestrian toward each goal along the roadmap."""
+    out = np.zeros((pos.shape[0], goal_nodes.shape[0], 2))
+    for i in range(pos.shape[0]):
+        for g in range(goal_nodes.shape[0]):
+            tx, ty = route_target(clearance, half, res, pos[i, 0], pos[i, 1], goal_nodes[g], waypoints, wdist, min_clear)
+            dx, dy = tx - pos[i, 0], ty - pos[i, 1]
+            d = math.hypot(dx, dy)
+            if d > 1e-9:
+                out[i, g, 0], out[i, g, 1] = dx / d, dy / d
+    return out
+
+
+class CrowdBelief:
+    """probs: (N, G + 1, 2) joint probabilities of (intention, mode) per world pedestrian."""
+
+    def __init__(self, scenario: Scenario, porca: PorcaParams = PorcaParams(), vehicle: VehicleParams = VehicleParams(),
+                 params: BeliefParams = BeliefParams()):
+        self.scenario, self.porca, self.vehicle, self.params = scenario, porca, vehicle, params
+        self.cfg = porca.as_array()
+        self.obstacles = polygon_obstacles(scenario.buildings)
+        self.goal_nodes = np.array([scenario.goal_node(g) for g in range(len(scenario.ped_goals))], np.int64)
+        self.n_int = scenario.n_intentions
+        self.probs = None
+
+    def directions(self, pos: np.ndarray) -> np.ndarray:
+        sc = self.scenario
+        return _walking_directions(pos, self.goal_nodes, sc.clearance, sc.half, RASTER_RES, sc.waypoints,
+                                   sc.waypoint_dist, self.porca.radius + 0.1)
+
+    def _reset(self, idx) -> None:
+        self.probs[idx] = 1.0 / (2 * self.n_int)
+
+    def update(self, time: float, car: np.ndarray, ped_pos: np.ndarray, ped_vel: np.ndarray) -> None:
+        """Fold in the pedestrians' positions (N, 2) at ``time``; ``car`` is (x, y, yaw, v)."""
+        p = self.params
+        if self.probs is None or len(self.probs) != len(ped_pos):
+            self.probs = np.full((len(ped_pos), self.n_int, 2), 1.0 / (2 * self.n_int))
+            self.speed = np.full(len(ped_pos), self.porca.pref_speed)
+            self.prev = (time, car.copy(), ped_pos.copy(), ped_vel.copy())
+            return
+        t0, car0, pos0, vel0 = self.prev
+        dt = time - t0
+        if dt <= 0:
+            return
+        disp = ped_pos - pos0
+        moved = np.hypot(disp[:, 0], disp[:, 1])
+        jumped = moved > p.respawn_jump
+        self._reset(jumped)
+        self.speed = np.where(jumped, self.porca.pref_speed, (1 - p.speed_gain) * self.speed + p.speed_gain * moved / dt)
+        near = np.flatnonzero(~jumped & (np.hypot(*(pos0 - car0[:2]).T) < p.range))
+        dirs = self.directions(pos0[near])
+        disc_pos, disc_vel, disc_r = car_discs(*car0, *self.vehicle.discs())
+        patience = np.ones(len(pos0))
+        walk = self.porca.pref_speed
+        for row, i in enumerate(near):
+            prefs = dirs[row] * walk
+            attentive = pedestrian_responses(i, prefs, pos0, vel0, patience, len(pos0), disc_pos, disc_vel, disc_r,
+                                             *self.obstacles, self.cfg, dt) * dt
+            lik = np.empty((self.n_int, 2))
+            for m, expected in enumerate((attentive, prefs * dt)):
+                e_len = np.hypot(expected[:, 0], expected[:, 1])
+                ang = np.arctan2(disp[i, 1], disp[i, 0]) - np.arctan2(expected[:, 1], expected[:, 0])
+                ang = np.abs((ang + np.pi) % (2 * np.pi) - np.pi) if moved[i] > 1e-6 else np.pi
+                lik[:-1, m] = ((np.exp(-0.5 * (ang / p.sigma_angle) ** 2) / (p.sigma_angle * math.sqrt(2 * math.pi)) + p.floor)
+                               * (np.exp(-0.5 * ((moved[i] - e_len) / p.sigma_dist) ** 2) / (p.sigma_dist * math.sqrt(2 * math.pi)) + p.floor))
+            lik[-1, :] = p.stop_likelihood if moved[i] < p.stop_move else 0.0
+            post = self.probs[i] * lik + p.smoothing / (2 * self.n_int)
+            self.probs[i] = post / post.sum()
+        self.prev = (time, car.copy(), ped_pos.copy(), ped_vel.copy())
+
+    def sample(self, car_row: np.ndarray, k: int, n_slots: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+        """K scenarios (k, 5 + 5 n_slots) around the car row (x, y, yaw, v, path index): the
+        ``n_slots`` nearest pedestrians with intentions and modes drawn from the belief; and
+        their walking directions (n_slots, G, 2)."""
+        _, _, pos, _ = self.prev
+        dist = np.hypot(*(pos - car_row[:2]).T)
+        order = [i for i in np.argsort(dist, kind="stable") if dist[i] < self.params.range][:n_slots]
+        states = np.zeros((k, CAR_COLS + PED_COLS * n_slots))
+        states[:, :CAR_COLS] = car_row
+        states[:, CAR_COLS + 3::PED_COLS] = -1.0  # empty slots
+        dirs = np.zeros((n_slots, len(self.goal_nodes), 2))
+        if order:
+            dirs[:len(order)] = self.directions(pos[order])
+        for j, i in enumerate(order):
+            b = CAR_COLS + PED_COLS * j
+            flat = self.probs[i].ravel()
+            draws = rng.choice(len(flat), size=k, p=flat / flat.sum())
+            states[:, b], states[:, b + 1] = pos[i]
+            states[:, b + 2] = max(self.speed[i], self.params.min_walking_speed)
+            states[:, b + 3] = draws // 2
+            states[:, b + 4] = draws % 2
+        return states, dirs

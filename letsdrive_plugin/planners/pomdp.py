@@ -1,0 +1,115 @@
+"""The paper's two POMDP planners, both DESPOT on the crowd-driving POMDP.
+
+- ``decoupled-pomdp`` (the expert the networks imitate): a Hybrid A* path, steering by pure
+  pursuit along it, DESPOT over {Maintain, Accelerate, Decelerate}.
+- ``joint-pomdp``: DESPOT over the 45 joint steering x acceleration actions, with a reward term
+  that keeps the car near the Hybrid A* path.
+
+Both decide at 3 Hz with a 0.3 s CPU budget per search, or a fixed trial count
+(``trials``) for drives that replay bit for bit.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from ..crowd_belief import BeliefParams, CrowdBelief
+from ..crowd_pomdp import ACC, CUR, N_STEER, CrowdDrivingPOMDP, ModelParams, Rewards
+from ..despot import Despot, DespotConfig
+from ..hybrid_astar import NoPathError, plan_path
+from ..porca import PorcaParams
+from ..pursuit import path_target, pursuit_steer
+from .base import Command, Observation, Planner, Task
+
+
+@dataclass(frozen=True)
+class POMDPPlannerConfig:
+    """scenarios: K.  depth: D (authors' RSS 9).  time: CPU s of search per decision, or trials
+    (a count; then decisions are reproducible).  max_policy_sim_len: rollout steps (RSS 5).
+    rate_hz: decisions per second.  replan_offset: m off the path that triggers a new Hybrid
+    A* search.  motion_model: "goal" or "porca" inside the tree."""
+
+    scenarios: int = 20
+    depth: int = 9
+    xi: float = 0.95
+    pruning: float = 0.0
+    time: float = 0.27
+    trials: int | None = None
+    max_policy_sim_len: int = 5
+    rate_hz: float = 3.0
+    replan_offset: float = 3.0
+    motion_model: str = "goal"
+
+
+class POMDPPlanner(Planner):
+    def __init__(self, joint: bool, config: POMDPPlannerConfig = POMDPPlannerConfig(), rewards: Rewards = Rewards(),
+                 porca: PorcaParams = PorcaParams(), belief: BeliefParams = BeliefParams()):
+        self.joint = joint
+        self.name = "joint-pomdp" if joint else "decoupled-pomdp"
+        self.config, self.rewards, self.porca, self.belief_params = config, rewards, porca, belief
+        self.decision_period = 1.0 / config.rate_hz
+        self._stats: dict = {}
+
+    def reset(self, task: Task) -> None:
+        super().reset(task)
+        c = self.config
+        self.params = ModelParams(dt=self.decision_period, motion_model=c.motion_model)
+        self.model = CrowdDrivingPOMDP(task.scenario, task.vehicle, self.joint, self.params, self.rewards, self.porca)
+        self.solver = Despot(self.model, DespotConfig(scenarios=c.scenarios, depth=c.depth, xi=c.xi, pruning=c.pruning,
+                                                      time=c.time, trials=c.trials, max_policy_sim_len=c.max_policy_sim_len))
+        self.belief = CrowdBelief(task.scenario, self.porca, task.vehicle, self.belief_params)
+        self.rng = np.random.default_rng(task.seed)
+        self.path = None
+        self.path_index = 0
+
+    def _replan(self, car: np.ndarray) -> None:
+        try:
+            self.path = plan_path(self.task.scenario, tuple(car[:3]), tuple(self.task.goal), self.task.vehicle)
+        except NoPathError:
+            if self.path is None:  # nothing better: head straight for the goal
+                self.path = np.linspace([car[0], car[1], car[2]], [*self.task.goal, car[2]], 40)
+        self.path_index = 0
+
+    def act(self, obs: Observation) -> Command:
+        car = obs.car
+        if self.path is None:
+            self._replan(car)
+        idx, _, _ = path_target(self.path, car[0], car[1], self.path_index, 0.0)
+        if math.hypot(self.path[idx, 0] - car[0], self.path[idx, 1] - car[1]) > self.config.replan_offset:
+            self._replan(car)
+            idx = 0
+        self.path_index = idx
+        self.belief.update(obs.time, car, obs.ped_pos, obs.ped_vel)
+        row = np.array([car[0], car[1], car[2], car[3], idx], float)
+        states, dirs = self.belief.sample(row, self.config.scenarios, self.params.n_peds, self.rng)
+        self.model.set_context(self.path, self.task.goal, dirs)
+        result = self.solver.search(states, self.rng)
+        s = result.stats
+        self._stats = {"trials": s.trials, "nodes": s.nodes, "max_depth": s.max_depth, "mean_depth": s.mean_depth,
+                       "root_lower": s.root_lower, "root_upper": s.root_upper, "search_s": s.time_total}
+        veh = self.task.vehicle
+        if self.joint:
+            steer = ((result.action // 3) / (N_STEER // 2) - 1.0) * veh.max_steer
+            acc_id = result.action % 3
+        else:
+            _, tx, ty = path_target(self.path, car[0], car[1], idx, self.params.lookahead)
+            steer = pursuit_steer(car[0], car[1], car[2], tx, ty, veh.wheelbase, veh.max_steer)
+            acc_id = result.action
+        accel = 0.0 if acc_id == CUR else (veh.max_accel if acc_id == ACC else -veh.max_accel)
+        return Command(float(steer), float(accel))
+
+    def stats(self) -> dict:
+        return dict(self._stats)
+
+    def describe(self) -> dict:
+        return asdict(self.config)
+
+
+def decoupled(**config) -> POMDPPlanner:
+    return POMDPPlanner(False, POMDPPlannerConfig(**config))
+
+
+def joint(**config) -> POMDPPlanner:
+    return POMDPPlanner(True, POMDPPlannerConfig(**config))
