@@ -33,19 +33,25 @@ class EpisodeJob:
     n_peds: int = 60
     max_time: float = 120.0
     trajectory_dir: str | None = None
+    planner_config: tuple[tuple[str, float], ...] = ()
 
     @property
     def settings(self) -> str:
         """The settings that change a drive's outcome (the mirror does not)."""
-        return f"peds={self.n_peds},max_time={self.max_time:g}"
+        extra = "".join(f",{k}={v:g}" for k, v in self.planner_config)
+        return f"peds={self.n_peds},max_time={self.max_time:g}{extra}"
 
     def key(self) -> tuple:
         return episode_key({"map": self.spec.name, "planner": self.planner, "seed": self.seed, "settings": self.settings})
 
 
-def make_jobs(maps: list[MapSpec], planners: list[str], episodes: int, base_seed: int = 0, **drive) -> list[EpisodeJob]:
-    """``episodes`` drives per planner, cycling over ``maps``."""
-    return [EpisodeJob(maps[i % len(maps)], p, base_seed + i, **drive) for p in planners for i in range(episodes)]
+def make_jobs(maps: list[MapSpec], planners: list[str], episodes: int, base_seed: int = 0,
+              planner_configs: dict[str, dict] | None = None, **drive) -> list[EpisodeJob]:
+    """``episodes`` drives per planner, cycling over ``maps``; ``planner_configs`` maps a
+    planner name to its configuration overrides (e.g. a trial budget)."""
+    configs = planner_configs or {}
+    return [EpisodeJob(maps[i % len(maps)], p, base_seed + i, planner_config=tuple(sorted(configs.get(p, {}).items())), **drive)
+            for p in planners for i in range(episodes)]
 
 
 def _package_version() -> str:
@@ -59,14 +65,16 @@ def run_episode(job: EpisodeJob) -> dict:
     """Worker entry point: run the drive of ``job`` and return its row."""
     from letsdrive_plugin.crowd import CrowdConfig
     from letsdrive_plugin.drive import DriveConfig, run_drive
+    from letsdrive_plugin.planners import make_planner
 
     t0 = time.perf_counter()
     result = run_drive(DriveConfig(map=job.spec, planner=job.planner, seed=job.seed, mirror=job.mirror,
                                    max_time=job.max_time, crowd=CrowdConfig(n_peds=job.n_peds),
-                                   record=job.trajectory_dir is not None))
+                                   record=job.trajectory_dir is not None),
+                       make_planner(job.planner, **dict(job.planner_config)))
     row = result.row()
     row.update(settings=job.settings, mirror=job.mirror, version=_package_version(),
-               wall_s=time.perf_counter() - t0)
+               planner_config=dict(job.planner_config), wall_s=time.perf_counter() - t0)
     if job.trajectory_dir is not None:
         row["trajectory"] = str(save_trajectory(result, Path(job.trajectory_dir)))
     return row

@@ -46,12 +46,16 @@ MOTION_MODELS = ("goal", "porca")
 @dataclass(frozen=True)
 class Rewards:
     """The paper's reward (§IV-A); ``path_weight`` (per m per step) is the joint planner's
-    shaping toward the intended path."""
+    shaping toward the intended path.  ``accel`` is charged for Decelerate, and for Accelerate
+    too when ``charge_accelerate`` (the paper's text).  The authors' code charges Decelerate
+    only; charging both, accelerating now and accelerating a step later cost the same within
+    a 9-step tree, and our expert stood still at the start of every drive."""
 
     crash: float = -1000.0
     crash_base: float = 0.5
     time: float = -0.1
     accel: float = -0.1
+    charge_accelerate: bool = False
     path_weight: float = 0.1
 
 
@@ -62,7 +66,9 @@ class ModelParams:
     lookahead: m, pure pursuit along the path.  goal_tolerance: m.  pos_res / vel_res:
     observation grid.  front / rear / half_width: the search's collision box about the rear
     axle (authors' search margins).  in_front_deg / stop_dist / slow_dist: the smart rollout
-    policy.  motion_model: "goal" or "porca"."""
+    policy, distances from the front bumper (the authors' 3.5 / 5 m froze the car in our
+    crowds).  motion_model: "porca" (default: on 4 drives 4 successes against 2 for "goal",
+    whose pedestrians never yield to the car) or "goal"."""
 
     dt: float = 0.3
     n_peds: int = 20
@@ -76,9 +82,9 @@ class ModelParams:
     rear: float = 0.9
     half_width: float = 1.1
     in_front_deg: float = 70.0
-    stop_dist: float = 3.5
-    slow_dist: float = 5.0
-    motion_model: str = "goal"
+    stop_dist: float = 1.0
+    slow_dist: float = 2.5
+    motion_model: str = "porca"
 
     def __post_init__(self):
         if self.motion_model not in MOTION_MODELS:
@@ -90,7 +96,7 @@ class ModelParams:
 # Indices of the packed float parameters handed to the compiled code.
 (K_DT, K_NOISE, K_HEAD, K_LOOK, K_GOAL_TOL, K_POS, K_VEL, K_FRONT, K_REAR, K_HW, K_INFRONT, K_STOP,
  K_SLOW, K_CRASH, K_CRASH_BASE, K_TIME, K_ACC, K_PATH, K_WB, K_MAX_STEER, K_VMAX, K_AMAX, K_PED_R,
- K_GAMMA) = range(24)
+ K_GAMMA, K_ACC_UP) = range(25)
 
 
 def pack(params: ModelParams, rewards: Rewards, vehicle: VehicleParams, ped_radius: float, gamma: float) -> np.ndarray:
@@ -98,7 +104,8 @@ def pack(params: ModelParams, rewards: Rewards, vehicle: VehicleParams, ped_radi
     return np.array([p.dt, p.speed_noise, p.heading_noise, p.lookahead, p.goal_tolerance, p.pos_res, p.vel_res,
                      p.front, p.rear, p.half_width, math.radians(p.in_front_deg), p.stop_dist, p.slow_dist,
                      rewards.crash, rewards.crash_base, rewards.time, rewards.accel, rewards.path_weight,
-                     vehicle.wheelbase, vehicle.max_steer, vehicle.max_speed, vehicle.max_accel, ped_radius, gamma])
+                     vehicle.wheelbase, vehicle.max_steer, vehicle.max_speed, vehicle.max_accel, ped_radius, gamma,
+                     float(rewards.charge_accelerate)])
 
 
 @njit(cache=True, inline="always")
@@ -266,7 +273,7 @@ def advance(row, action, u, joint, path, goal, ped_dirs, n_peds, stop_id, prm, p
                 if -prm[K_REAR] - 0.5 < lon < prm[K_FRONT] + 0.5 and abs(lat) < prm[K_HW] + 0.5:
                     continue
             row[b], row[b + 1] = nx, ny
-    reward = prm[K_TIME] + (prm[K_ACC] if acc_id != CUR else 0.0)
+    reward = prm[K_TIME] + (prm[K_ACC] if acc_id == DEC or (acc_id == ACC and prm[K_ACC_UP] > 0) else 0.0)
     if joint:
         d_path = math.hypot(path[idx, 0] - x, path[idx, 1] - y)
         reward -= prm[K_PATH] * d_path
@@ -368,7 +375,7 @@ class CrowdDrivingPOMDP(POMDP):
 
     def __init__(self, scenario: Scenario, vehicle: VehicleParams = VehicleParams(), joint: bool = False,
                  params: ModelParams = ModelParams(), rewards: Rewards = Rewards(), porca: PorcaParams = PorcaParams(),
-                 discount: float = 0.95):
+                 discount: float = 1.0):
         self.scenario, self.vehicle, self.joint, self.params, self.rewards = scenario, vehicle, joint, params, rewards
         self.discount = discount
         self.n_actions = 3 * N_STEER if joint else 3

@@ -7,6 +7,8 @@ car's rear axle is within ``goal_tolerance`` of its goal (success), after ``max_
 ``stop_on_collision`` — at the first collision.  As in the paper's tables, a collision is
 otherwise recorded and the drive goes on.
 
+Decision times exclude the first decision, which also loads compiled code.
+
 Decelerations are braking onsets: decisions whose commanded acceleration is negative while
 the car moves, after a decision that did not brake.  Holding a brake counts once, so the
 figure does not depend on the planner's decision rate.
@@ -194,7 +196,8 @@ def _loop(config, scenario, planner, car, crowd, goal, mirror, start_arm, goal_a
         if abs(car.x) > scenario.half or abs(car.y) > scenario.half:
             outcome = "left_map"
             break
-    ms = np.asarray(decision_ms)
+    # The first decision also loads the planner's compiled code; it is not a planning time.
+    ms = np.asarray(decision_ms[1:] or decision_ms)
     return DriveResult(
         map=scenario.name, planner=planner.name, seed=config.seed, outcome=outcome,
         success=outcome == "success", collision=ped_hits + building_hits > 0,

@@ -19,6 +19,8 @@ def drive_parser() -> ArgumentParser:
     p.add_argument("--peds", type=int, default=None, help="pedestrians on the map (default 60)")
     p.add_argument("--max-time", type=float, default=120.0, help="seconds before a timeout")
     p.add_argument("--stop-on-collision", action="store_true", help="end the drive at the first collision")
+    p.add_argument("--trials", type=int, default=None, help="search planners: trials per decision (reproducible)")
+    p.add_argument("--budget", type=float, default=None, help="search planners: CPU seconds per decision")
     p.add_argument("--render", default=None, metavar="FILE", help="write an animation (.gif or .mp4)")
     p.add_argument("--fps", type=float, default=10.0, help="animation frames per second")
     return p
@@ -39,8 +41,13 @@ def main(argv: list[str]) -> int:
         raise UserError(str(exc)) from None
     if args.render and not args.render.lower().endswith((".gif", ".mp4")):
         raise UserError(f"--render {args.render}: use a .gif or .mp4 file name")
-    result = run_drive(config)
-    print(json.dumps(result.row()))
+    from .planners import SEARCH_PLANNERS, make_planner
+
+    budget = {k: v for k, v in (("trials", args.trials), ("time", args.budget)) if v is not None}
+    if budget and args.planner not in SEARCH_PLANNERS:
+        raise UserError(f"--trials/--budget apply to the search planners ({', '.join(SEARCH_PLANNERS)}), not {args.planner}")
+    result = run_drive(config, make_planner(args.planner, **budget))
+    print(json.dumps({**result.row(), "planner_config": budget}))
     if args.render:
         from sumo_scenarios import load_scenario
 

@@ -14,6 +14,10 @@ PLANNERS = {
 }
 
 
+# Planners that search and so take a budget: ``trials`` (reproducible) or ``time`` (CPU s).
+SEARCH_PLANNERS = ("decoupled-pomdp", "joint-pomdp")
+
+
 def make_planner(name: str, **config) -> Planner:
     """A fresh planner; ``config`` overrides fields of its configuration dataclass."""
     if name not in PLANNERS:
@@ -25,4 +29,4 @@ def make_planner(name: str, **config) -> Planner:
         raise UserError(f"bad configuration for planner {name}: {exc}") from None
 
 
-__all__ = ["Command", "Observation", "PLANNERS", "Planner", "Task", "make_planner"]
+__all__ = ["Command", "Observation", "PLANNERS", "Planner", "SEARCH_PLANNERS", "Task", "make_planner"]

@@ -40,7 +40,7 @@ class POMDPPlannerConfig:
     max_policy_sim_len: int = 5
     rate_hz: float = 3.0
     replan_offset: float = 3.0
-    motion_model: str = "goal"
+    motion_model: str = "porca"
 
 
 class POMDPPlanner(Planner):
