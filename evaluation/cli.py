@@ -39,7 +39,7 @@ def main(argv: list[str]) -> int:
     p.add_argument("--episodes", type=int, default=12, help="drives per planner, cycling over the maps")
     p.add_argument("--seed", type=int, default=0, help="seed of the first drive; drive i uses seed + i")
     p.add_argument("--workers", type=int, default=1, help="worker processes (one SUMO each)")
-    p.add_argument("--peds", type=int, default=60, help="pedestrians per map")
+    p.add_argument("--peds", type=int, default=30, help="pedestrians per map")
     p.add_argument("--max-time", type=float, default=120.0, help="seconds before a timeout")
     p.add_argument("--mirror", default="sumo", choices=("sumo", "none"))
     p.add_argument("--trials", default=None,

@@ -30,7 +30,7 @@ class EpisodeJob:
     planner: str
     seed: int
     mirror: str = "sumo"
-    n_peds: int = 60
+    n_peds: int = 30
     max_time: float = 120.0
     trajectory_dir: str | None = None
     planner_config: tuple[tuple[str, float], ...] = ()

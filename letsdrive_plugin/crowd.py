@@ -25,14 +25,16 @@ from .porca import PorcaParams, crowd_step
 class CrowdConfig:
     """How the crowd is populated.
 
-    n_peds: pedestrians on the map (default 60: on the 8-16 m maps that keeps about 20 within
-        10 m of the car; see BENCHMARKS.md).  goal_reach: m.  stop_time: (min, max) s a
+    n_peds: pedestrians on the map.  The default 30 keeps well over 20 within 20 m of the car
+        (all within the 50 m the POMDP's 20-nearest selection looks at), at a density where the
+        decoupled expert drives like the paper's (time-to-goal ~30-45 s); 60 is a dense crowd
+        (about 21 within 10 m of the car).  goal_reach: m.  stop_time: (min, max) s a
         stopper stands.  respawn_prob: chance that a pedestrian who reached its goal respawns
         elsewhere instead of walking on.  spawn_clearance: m kept free around the car's
         start.  reroute_period: s between roadmap look-ups.
     """
 
-    n_peds: int = 60
+    n_peds: int = 30
     goal_reach: float = 1.0
     stop_time: tuple[float, float] = (5.0, 20.0)
     respawn_prob: float = 0.5

@@ -9,9 +9,10 @@ along the intended path; joint: 15 steering angles (-35..35 deg, 5 deg steps) x 
 One step is 0.3 s (three 0.1 s bicycle sub-steps, as the simulator).  Pedestrians move in the
 tree by a configurable model: ``goal`` walks toward the sampled goal with Gaussian heading
 noise (attentive pedestrians refuse to step into the car), ``porca`` runs PORCA conditioned on
-the sampled intentions.  Rewards (paper §IV-A, constants in :class:`Rewards`): collision
+the sampled intentions (attentive ones).  Rewards (paper §IV-A, constants in :class:`Rewards`): collision
 crash x (v^2 + base), terminal; -0.1 per step; -0.1 for Accelerate or Decelerate; goal 0,
 terminal; the joint planner also pays ``path_weight`` per metre off the intended path.
+Distracted pedestrians ignore the car in both models: they walk straight to their goal.
 Observations hash the state rounded to 0.4 m and 0.3 m/s, so the tree branches on what was seen.
 
 The discount is 1 by default, as in the authors' RSS code: with -0.1 per step and a 9-step
@@ -65,9 +66,11 @@ class ModelParams:
     acceleration is not applied (authors 0.05).  heading_noise: rad, in-tree walking noise.
     lookahead: m, pure pursuit along the path.  goal_tolerance: m.  pos_res / vel_res:
     observation grid.  front / rear / half_width: the search's collision box about the rear
-    axle (authors' search margins).  in_front_deg / stop_dist / slow_dist: the smart rollout
-    policy, distances from the front bumper (the authors' 3.5 / 5 m froze the car in our
-    crowds).  motion_model: "porca" (default: on 4 drives 4 successes against 2 for "goal",
+    axle: the car's 3.6 / 0.8 / 0.95 m plus margins of 0.4 m ahead and 0.1-0.25 m elsewhere (the
+    authors' RSS search used 0.1 m).  in_front_deg / stop_dist / slow_dist: the smart rollout
+    policy; it brakes when the gap ahead of the bumper is below the braking distance plus
+    ``stop_dist`` and holds 0.5-1.0 m/s within ``slow_dist`` more (the authors' fixed 3.5 / 5 m
+    froze the car in our crowds).  motion_model: "porca" (default: on 4 drives 4 successes against 2 for "goal",
     whose pedestrians never yield to the car) or "goal"."""
 
     dt: float = 0.3
@@ -78,12 +81,12 @@ class ModelParams:
     goal_tolerance: float = 2.0
     pos_res: float = 0.4
     vel_res: float = 0.3
-    front: float = 3.6
+    front: float = 4.0
     rear: float = 0.9
-    half_width: float = 1.1
+    half_width: float = 1.2
     in_front_deg: float = 70.0
-    stop_dist: float = 1.0
-    slow_dist: float = 2.5
+    stop_dist: float = 0.5
+    slow_dist: float = 2.0
     motion_model: str = "porca"
 
     def __post_init__(self):
@@ -199,11 +202,12 @@ def _pursuit(row, path, prm):
 
 @njit(cache=True)
 def smart_action(row, n_peds, joint, path, prm):
-    """The smart default policy (authors' §2.8): steer along the path; decelerate for a
-    pedestrian ahead closer than ``stop_dist`` (hold if stopped), keep 0.5-1.0 m/s within
-    ``slow_dist``, else accelerate."""
+    """The smart default policy (after the authors' §2.8): steer along the path; decelerate
+    when a pedestrian ahead is closer than the braking distance plus ``stop_dist`` (hold if
+    stopped), keep 0.5-1.0 m/s within ``slow_dist`` more, else accelerate."""
     d, _ = _nearest_in_front(row, n_peds, prm)
     v = row[3]
+    d -= v * v / (2.0 * prm[K_AMAX])  # what is left once braked to a stop
     if d < prm[K_STOP]:
         acc = DEC if v > 1e-3 else CUR
     elif d < prm[K_SLOW]:
@@ -254,25 +258,24 @@ def advance(row, action, u, joint, path, goal, ped_dirs, n_peds, stop_id, prm, p
     idx, _, _ = path_target(path, x, y, idx, 0.0)
     row[4] = idx
     c, s = math.cos(yaw), math.sin(yaw)
-    if porca_model:
+    if porca_model:  # attentive pedestrians by PORCA; the distracted ones walk on below
         _porca_pedestrians(row, n_peds, stop_id, ped_dirs, porca_cfg, ob_pt, ob_next, ob_prev, ob_dir, ob_convex,
                            disc_off, disc_r, dt)
-    else:
-        for j in range(n_peds):
-            b = CAR_COLS + PED_COLS * j
-            it = int(row[b + 3])
-            if it < 0 or it == stop_id:
+    for j in range(n_peds):
+        b = CAR_COLS + PED_COLS * j
+        it = int(row[b + 3])
+        if it < 0 or it == stop_id or (porca_model and row[b + 4] < 0.5):
+            continue
+        # Heading noise: Box-Muller on two of the scenario's derived uniforms.
+        z = math.sqrt(-2.0 * math.log(max(noise[2 + 2 * j], 1e-12))) * math.cos(2.0 * math.pi * noise[3 + 2 * j])
+        a = math.atan2(ped_dirs[j, it, 1], ped_dirs[j, it, 0]) + z * prm[K_HEAD]
+        nx, ny = row[b] + row[b + 2] * dt * math.cos(a), row[b + 1] + row[b + 2] * dt * math.sin(a)
+        if row[b + 4] < 0.5:  # attentive: never step into the car (plus half a metre)
+            dx, dy = nx - x, ny - y
+            lon, lat = c * dx + s * dy, -s * dx + c * dy
+            if -prm[K_REAR] - 0.5 < lon < prm[K_FRONT] + 0.5 and abs(lat) < prm[K_HW] + 0.5:
                 continue
-            # Heading noise: Box-Muller on two of the scenario's derived uniforms.
-            z = math.sqrt(-2.0 * math.log(max(noise[2 + 2 * j], 1e-12))) * math.cos(2.0 * math.pi * noise[3 + 2 * j])
-            a = math.atan2(ped_dirs[j, it, 1], ped_dirs[j, it, 0]) + z * prm[K_HEAD]
-            nx, ny = row[b] + row[b + 2] * dt * math.cos(a), row[b + 1] + row[b + 2] * dt * math.sin(a)
-            if row[b + 4] < 0.5:  # attentive: never step into the car (plus half a metre)
-                dx, dy = nx - x, ny - y
-                lon, lat = c * dx + s * dy, -s * dx + c * dy
-                if -prm[K_REAR] - 0.5 < lon < prm[K_FRONT] + 0.5 and abs(lat) < prm[K_HW] + 0.5:
-                    continue
-            row[b], row[b + 1] = nx, ny
+        row[b], row[b + 1] = nx, ny
     reward = prm[K_TIME] + (prm[K_ACC] if acc_id == DEC or (acc_id == ACC and prm[K_ACC_UP] > 0) else 0.0)
     if joint:
         d_path = math.hypot(path[idx, 0] - x, path[idx, 1] - y)
@@ -327,7 +330,8 @@ def _porca_pedestrians(row, n_peds, stop_id, ped_dirs, cfg, ob_pt, ob_next, ob_p
                ob_convex, cfg, dt)
     for q in range(m):
         b = CAR_COLS + PED_COLS * slots[q]
-        row[b], row[b + 1] = pos[q, 0], pos[q, 1]
+        if row[b + 4] < 0.5:  # attentive; distracted pedestrians are moved by the caller
+            row[b], row[b + 1] = pos[q, 0], pos[q, 1]
 
 
 @njit(cache=True)

@@ -31,7 +31,7 @@ from .porca import PorcaParams
 from .vehicle import CarState, VehicleParams
 
 MIRRORS = ("sumo", "none")
-NEAR_RADIUS = 10.0  # m; "pedestrians near the car" in the drive statistics
+NEAR_RADIUS = 20.0  # m; "pedestrians near the car" in the drive statistics
 MIN_COLLISION_SPEED = 1e-3  # m/s; a pedestrian walking into a standing car is not counted (authors' rule)
 
 

@@ -16,7 +16,7 @@ def drive_parser() -> ArgumentParser:
     p.add_argument("--planner", default="nh-porca", help=f"one of: {', '.join(PLANNERS)}")
     p.add_argument("--seed", type=int, default=0, help="drive seed: start, goal and crowd")
     p.add_argument("--mirror", default="sumo", help="sumo (libsumo mirror, default) or none")
-    p.add_argument("--peds", type=int, default=None, help="pedestrians on the map (default 60)")
+    p.add_argument("--peds", type=int, default=None, help="pedestrians on the map (default 30)")
     p.add_argument("--max-time", type=float, default=120.0, help="seconds before a timeout")
     p.add_argument("--stop-on-collision", action="store_true", help="end the drive at the first collision")
     p.add_argument("--trials", type=int, default=None, help="search planners: trials per decision (reproducible)")

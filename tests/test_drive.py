@@ -35,7 +35,7 @@ def test_crowd_stays_on_the_road_and_keeps_its_density():
         clear = [sc.clearance_at(x, y) for x, y in f.ped_pos[inside]]
         assert min(clear) > 0.0  # nobody inside a building
         assert len(f.ped_pos) == CrowdConfig().n_peds
-    assert r.mean_peds_near >= 15  # a crowd around the car, as in the paper's scenes
+    assert r.mean_peds_near >= 20  # the POMDP's 20 nearest are close by
 
 
 def test_drive_ends_at_the_goal_and_records_the_outcome():

@@ -85,7 +85,7 @@ def test_killed_evaluation_resumes_without_losing_or_repeating_drives(tmp_path):
     assert sorted(r["seed"] for r in rows) == list(range(8))  # each drive exactly once
     for old in before:  # finished drives were kept, not rerun
         assert old in rows
-    assert "| train | nh-porca | peds=60,max_time=120 | 8 |" in (out / "summary.md").read_text()
+    assert "| train | nh-porca | peds=30,max_time=120 | 8 |" in (out / "summary.md").read_text()
     # Any row is reproduced by a single drive with its seed.
     from letsdrive_plugin.drive import DriveConfig, run_drive
 
@@ -103,5 +103,5 @@ def test_trajectory_files_hold_the_recorded_drive(cli, tmp_path):
     assert proc.returncode == 0, proc.stderr
     row = json.loads((tmp_path / "episodes.jsonl").read_text())
     data = np.load(row["trajectory"])
-    assert data["car"].shape == (len(data["t"]), 4) and data["ped_pos"].shape[1:] == (60, 2)
+    assert data["car"].shape == (len(data["t"]), 4) and data["ped_pos"].shape[1:] == (30, 2)
     assert data["t"][-1] == pytest.approx(row["time"])

@@ -1,0 +1,154 @@
+"""The crowd-driving POMDP, its belief, Hybrid A* and the two POMDP planners."""
+import math
+
+import numpy as np
+import pytest
+
+from letsdrive_plugin.crowd_belief import CrowdBelief
+from letsdrive_plugin.crowd_pomdp import ACC, CAR_COLS, CUR, DEC, PED_COLS, CrowdDrivingPOMDP, ModelParams, Rewards
+from letsdrive_plugin.hybrid_astar import plan_path
+from letsdrive_plugin.planners import Observation, Task, make_planner
+from letsdrive_plugin.vehicle import VehicleParams
+from sumo_scenarios import load_scenario, map_sets
+
+SC = load_scenario("cross-10")
+VEH = VehicleParams()
+
+
+def particle(car, peds=(), n=20):
+    """One state row: car (x, y, yaw, v), path index 0; peds (x, y, speed, intention, mode)."""
+    row = np.zeros(CAR_COLS + PED_COLS * n)
+    row[:4] = car
+    row[CAR_COLS + 3::PED_COLS] = -1
+    for j, p in enumerate(peds):
+        row[CAR_COLS + PED_COLS * j: CAR_COLS + PED_COLS * (j + 1)] = p
+    return row[None]
+
+
+def model(rewards=Rewards(), motion="goal", joint=False):
+    m = CrowdDrivingPOMDP(SC, VEH, joint, ModelParams(motion_model=motion, speed_noise=0.0), rewards)
+    path = np.stack([np.linspace(15, -15, 121), np.full(121, 2.5), np.full(121, math.pi)], 1)
+    m.set_context(path, np.array([-15.0, 2.5]), np.zeros((20, len(SC.ped_goals), 2)))
+    return m
+
+
+def test_reward_table():
+    m = model()
+    free = particle((14.0, 2.5, math.pi, 1.0))
+    u = np.array([0.5])
+    assert m.step(free, CUR, u)[1][0] == pytest.approx(-0.1)
+    assert m.step(free, DEC, u)[1][0] == pytest.approx(-0.2)
+    assert m.step(free, ACC, u)[1][0] == pytest.approx(-0.1)  # authors' code: Decelerate only
+    assert model(Rewards(charge_accelerate=True)).step(free, ACC, u)[1][0] == pytest.approx(-0.2)  # the paper's text
+    # A pedestrian standing right in front of the bumper: collision, terminal, -1000 (v^2 + 0.5).
+    hit = particle((14.0, 2.5, math.pi, 1.0), [(14.0 - 3.9, 2.5, 1.0, len(SC.ped_goals), 0)])
+    _, r, _, t = m.step(hit, CUR, u)
+    v = 1.0
+    assert t[0] and r[0] == pytest.approx(-0.1 - 1000 * (v * v + 0.5))
+    # Reaching the goal ends the episode with no extra reward.
+    near_goal = particle((-13.5, 2.5, math.pi, 1.0))
+    _, r, _, t = m.step(near_goal, CUR, u)
+    assert t[0] and r[0] == pytest.approx(-0.1)
+    # The joint planner pays for leaving the path: steering hard left costs more than straight.
+    j = model(joint=True)
+    straight, left = 7 * 3 + CUR, 14 * 3 + CUR
+    assert j.step(free, left, u)[1][0] < j.step(free, straight, u)[1][0] < -0.1 + 1e-9
+
+
+def test_bounds_are_ordered():
+    m = model()
+    rng = np.random.default_rng(0)
+    rows = np.concatenate([particle((rng.uniform(-10, 14), 2.5, math.pi, rng.uniform(0, 1.5)),
+                                    [(rng.uniform(-15, 15), rng.uniform(-4, 4), 1.0, 2, 0)]) for _ in range(50)])
+    lower, _ = m.lower_bound(rows)
+    assert np.all(m.upper_bound(rows) >= lower - 1e-9)
+
+
+def test_belief_concentrates_on_the_goal_a_pedestrian_walks_to():
+    belief = CrowdBelief(SC)
+    goal = 2
+    start = np.array([2.0, 10.0])
+    target = SC.ped_goals[goal]
+    step = (target - start) / np.linalg.norm(target - start) * 1.2 * 0.3
+    car = np.array([15.0, -2.5, math.pi, 0.0])
+    pos = start.copy()
+    for k in range(12):
+        belief.update(0.3 * k, car, pos[None], (step / 0.3)[None])
+        pos = pos + step
+    marginal = belief.probs[0].sum(axis=1)
+    assert marginal.argmax() == goal and marginal[goal] > 0.5
+
+
+def test_standing_pedestrians_are_believed_to_stop():
+    belief = CrowdBelief(SC)
+    car = np.array([15.0, -2.5, math.pi, 0.0])
+    for k in range(8):
+        belief.update(0.3 * k, car, np.array([[0.0, 0.0]]), np.zeros((1, 2)))
+    assert belief.probs[0].sum(axis=1).argmax() == SC.n_intentions - 1
+
+
+@pytest.mark.parametrize("name", ["cross-08", "t-08", "y-12", "test-curved-skew"])
+def test_hybrid_astar_paths_are_collision_free_and_feasible(name):
+    from letsdrive_plugin.collision import hits_building
+    from sumo_scenarios.scenario import RASTER_RES
+
+    sc = load_scenario(name)
+    for a in range(len(sc.ego_starts)):
+        b = (a + 1) % len(sc.ego_goals)
+        path = plan_path(sc, sc.ego_starts[a], sc.ego_goals[b])
+        assert np.hypot(*(path[-1, :2] - sc.ego_goals[b])) <= 1.0
+        assert np.allclose(path[0], sc.ego_starts[a])
+        for x, y, yaw in path:
+            assert not hits_building(x, y, yaw, VEH.front, VEH.rear, VEH.half_width, sc.clearance, sc.half, RASTER_RES)
+        seg = np.hypot(*np.diff(path[:, :2], axis=0).T)
+        dyaw = np.abs((np.diff(path[:, 2]) + np.pi) % (2 * np.pi) - np.pi)
+        # Curvature never beyond the steering limit: |dyaw| <= ds tan(35 deg) / L.
+        assert np.all(dyaw <= 1.001 * seg * math.tan(VEH.max_steer) / VEH.wheelbase)  # chord vs arc
+        # And the heading follows the direction of travel (no sideways jumps).
+        travel = np.arctan2(*np.diff(path[:, :2], axis=0).T[::-1])
+        assert np.all(np.abs((travel - path[1:, 2] + np.pi) % (2 * np.pi) - np.pi) < math.radians(10))
+
+
+def observation(car, peds, goal):
+    peds = np.asarray(peds, float).reshape(-1, 2)
+    return Observation(0.0, np.asarray(car, float), peds, np.zeros_like(peds), goal)
+
+
+def task(planner_seed=7, arm_from=0, arm_to=2):
+    return Task(SC, VEH, SC.ego_goals[arm_to].copy(), SC.ego_goal_node(arm_to), planner_seed)
+
+
+def test_a_decision_with_a_trial_budget_is_repeatable():
+    t = task()
+    x, y, yaw = SC.ego_starts[0]
+    rng = np.random.default_rng(3)
+    peds = rng.uniform(-15, 15, (30, 2))
+    out = []
+    for _ in range(2):
+        p = make_planner("decoupled-pomdp", trials=40)
+        p.reset(t)
+        c = p.act(observation((x, y, yaw, 1.0), peds, t.goal))
+        out.append((c, p.stats()["nodes"], p.stats()["root_lower"]))
+    assert out[0] == out[1]
+
+
+@pytest.mark.parametrize("name", ["decoupled-pomdp", "joint-pomdp"])
+def test_planner_stops_for_a_pedestrian_standing_on_its_path(name):
+    from letsdrive_plugin.collision import pedestrians_hit
+    from letsdrive_plugin.vehicle import CarState
+
+    t = task(arm_to=2)  # east start, west goal: straight through the junction
+    x, y, yaw = SC.ego_starts[0]
+    ped = np.array([[x - 3.6 - 5.0, y]])  # standing 5 m in front of the bumper
+    p = make_planner(name, trials=100 if name == "decoupled-pomdp" else 30)
+    p.reset(t)
+    car = CarState(x, y, yaw, v=1.5)
+    braked = False
+    for k in range(20):
+        c = p.act(Observation(0.3 * k, car.as_array(), ped, np.zeros((1, 2)), t.goal))
+        braked |= c.accel < 0
+        for _ in range(3):
+            car.step(c.steer, c.accel, 0.1, VEH)
+            assert car.v < 1e-3 or not len(pedestrians_hit(car.x, car.y, car.yaw, VEH.front, VEH.rear,
+                                                           VEH.half_width, ped, 0.25))
+    assert braked and car.v < 0.2  # waiting in front of her
