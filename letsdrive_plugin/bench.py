@@ -4,6 +4,10 @@
   discs on cross-10, after warm-up; the median of repeated timed blocks).
 - ``bench drive --peds N --mirror sumo|none``: simulated seconds per wall second of NH-PORCA
   drives (planner, crowd, collisions and the SUMO mirror all included).
+- ``bench planner --planner decoupled-pomdp|joint-pomdp --scenarios K --motion goal|porca``:
+  decisions per second, trials per decision and p95 decision wall time of a POMDP planner
+  at its default 0.3 s budget, on a 15 s drive among 20 pedestrians.
+- ``bench hybrid-astar``: Hybrid A* time for every start/goal pair of every shipped map.
 - ``bench despot --problem P --time T --episodes N``: DESPOT on RockSample / Tag with the
   authors' settings (K 500, D 90, gamma 0.95, xi 0.95, lambda per problem): mean discounted
   return +- standard error (sqrt(population variance / N), as the authors' tool), trials per
@@ -65,6 +69,51 @@ def bench_drive(peds: int, mirror: str, drives: int = 3, map_name: str = "cross-
         sim += r.time
     return {"peds": peds, "mirror": mirror, "map": map_name, "drives": drives,
             "sim_seconds": sim, "wall_seconds": wall, "realtime_factor": sim / wall}
+
+
+def bench_planner(planner: str, scenarios: int, motion: str, seconds: float = 15.0, peds: int = 20,
+                  map_name: str = "cross-10") -> dict:
+    from .crowd import CrowdConfig
+    from .drive import DriveConfig, run_drive
+    from .planners import make_planner
+
+    inner = make_planner(planner, scenarios=scenarios, motion_model=motion)
+    trials: list[int] = []
+    walls: list[float] = []
+    act = inner.act
+
+    def recording_act(obs):
+        t0 = time.perf_counter()
+        command = act(obs)
+        walls.append(time.perf_counter() - t0)
+        trials.append(inner.stats().get("trials", 0))
+        return command
+
+    inner.act = recording_act
+    run_drive(DriveConfig(map=map_name, seed=0, mirror="none", max_time=seconds, crowd=CrowdConfig(n_peds=peds)), inner)
+    w = np.asarray(walls[1:])  # the first decision also loads compiled code
+    return {"planner": planner, "scenarios": scenarios, "motion_model": motion, "peds": peds, "decisions": len(w),
+            "decisions_per_s": float(1.0 / w.mean()), "trials_per_decision": float(np.mean(trials[1:])),
+            "decision_wall_p95_s": float(np.percentile(w, 95)), "decision_wall_mean_s": float(w.mean())}
+
+
+def bench_hybrid_astar() -> dict:
+    from sumo_scenarios import load_scenario, map_sets
+
+    from .hybrid_astar import plan_path
+
+    times = []
+    for name in [m for names in map_sets().values() for m in names]:
+        sc = load_scenario(name)
+        plan_path(sc, sc.ego_starts[0], sc.ego_goals[1])  # warm-up
+        for a in range(len(sc.ego_starts)):
+            for b in range(len(sc.ego_goals)):
+                if a != b:
+                    t0 = time.perf_counter()
+                    plan_path(sc, sc.ego_starts[a], sc.ego_goals[b])
+                    times.append(time.perf_counter() - t0)
+    t = np.asarray(times) * 1e3
+    return {"paths": len(t), "ms_median": float(np.median(t)), "ms_p95": float(np.percentile(t, 95)), "ms_max": float(t.max())}
 
 
 def _despot_episode(job: tuple) -> dict:
@@ -137,6 +186,14 @@ def main(argv: list[str]) -> int:
     d.add_argument("--mirror", default="sumo", choices=("sumo", "none"))
     d.add_argument("--drives", type=int, default=3)
     d.add_argument("--json", action="store_true")
+    pl = sub.add_parser("planner", help="POMDP planner decision speed")
+    pl.add_argument("--planner", default="decoupled-pomdp", choices=("decoupled-pomdp", "joint-pomdp"))
+    pl.add_argument("--scenarios", type=int, default=20)
+    pl.add_argument("--motion", default="porca", choices=("goal", "porca"))
+    pl.add_argument("--seconds", type=float, default=15.0)
+    pl.add_argument("--json", action="store_true")
+    ha = sub.add_parser("hybrid-astar", help="Hybrid A* planning time over all shipped maps")
+    ha.add_argument("--json", action="store_true")
     x = sub.add_parser("despot", help="DESPOT on the classic benchmarks (return, trials per step)")
     x.add_argument("--problem", required=True, choices=("rocksample-7-8", "rocksample-11-11", "tag", "tiger"))
     x.add_argument("--time", type=float, default=1.0, help="CPU seconds of search per step")
@@ -146,7 +203,16 @@ def main(argv: list[str]) -> int:
     x.add_argument("--out", default=None, help="JSON-lines log of episodes; a rerun resumes from it")
     x.add_argument("--json", action="store_true")
     args = p.parse_args(argv)
-    if args.what == "despot":
+    if args.what == "planner":
+        if args.scenarios < 1 or args.seconds <= 0:
+            p.error("--scenarios must be >= 1 and --seconds > 0")
+        out = bench_planner(args.planner, args.scenarios, args.motion, args.seconds)
+        text = (f"{args.planner} K={args.scenarios} {args.motion}: {out['decisions_per_s']:.1f} decisions/s, "
+                f"{out['trials_per_decision']:.0f} trials/decision, p95 {out['decision_wall_p95_s']:.3f} s")
+    elif args.what == "hybrid-astar":
+        out = bench_hybrid_astar()
+        text = f"Hybrid A*: {out['paths']} paths, median {out['ms_median']:.1f} ms, max {out['ms_max']:.1f} ms"
+    elif args.what == "despot":
         if args.time <= 0 or args.episodes < 1 or args.workers < 1 or (args.trials is not None and args.trials < 1):
             p.error("--time must be > 0, --episodes, --workers and --trials >= 1")
         out = bench_despot(args.problem, args.time, args.episodes, args.workers, args.out, args.trials,

@@ -23,7 +23,7 @@ with the time penalty of the remaining path at full speed (:func:`cost_to_go`).
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 
 import numpy as np
 from numba import njit
@@ -425,6 +425,3 @@ class CrowdDrivingPOMDP(POMDP):
     def rollout(self, states, randoms):
         first = self.default_action(states, None)
         return _rollouts(states, np.ascontiguousarray(randoms), first, *self._args()), first
-
-    def describe(self) -> dict:
-        return {"joint": self.joint, **asdict(self.params), **{f"reward_{k}": v for k, v in asdict(self.rewards).items()}}

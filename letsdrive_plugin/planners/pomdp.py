@@ -11,7 +11,7 @@ Both decide at 3 Hz with a 0.3 s CPU budget per search, or a fixed trial count
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass, fields, replace
 
 import numpy as np
 
@@ -24,23 +24,27 @@ from ..pursuit import path_target, pursuit_steer
 from .base import Command, Observation, Planner, Task
 
 
+# The authors' RSS search settings, except K (5 there) and a CPU budget that leaves room for
+# the belief update inside the 0.3 s decision.
+DRIVING_SEARCH = DespotConfig(scenarios=20, depth=9, xi=0.95, pruning=0.0, time=0.27, max_policy_sim_len=5)
+
+
 @dataclass(frozen=True)
 class POMDPPlannerConfig:
-    """scenarios: K.  depth: D (authors' RSS 9).  time: CPU s of search per decision, or trials
-    (a count; then decisions are reproducible).  max_policy_sim_len: rollout steps (RSS 5).
-    rate_hz: decisions per second.  replan_offset: m off the path that triggers a new Hybrid
-    A* search.  motion_model: "goal" or "porca" inside the tree."""
+    """search: the DESPOT settings (``trials`` there makes decisions reproducible).  rate_hz:
+    decisions per second.  replan_offset: m off the path that triggers a new Hybrid A*
+    search.  motion_model: "porca" or "goal" inside the tree."""
 
-    scenarios: int = 20
-    depth: int = 9
-    xi: float = 0.95
-    pruning: float = 0.0
-    time: float = 0.27
-    trials: int | None = None
-    max_policy_sim_len: int = 5
+    search: DespotConfig = DRIVING_SEARCH
     rate_hz: float = 3.0
     replan_offset: float = 3.0
     motion_model: str = "porca"
+
+    @classmethod
+    def from_flat(cls, **options) -> "POMDPPlannerConfig":
+        """Build from flat options, e.g. ``trials=100, scenarios=5, motion_model="goal"``."""
+        search = {k: options.pop(k) for k in list(options) if k in {f.name for f in fields(DespotConfig)}}
+        return cls(search=replace(DRIVING_SEARCH, **search), **options)
 
 
 class POMDPPlanner(Planner):
@@ -57,8 +61,7 @@ class POMDPPlanner(Planner):
         c = self.config
         self.params = ModelParams(dt=self.decision_period, motion_model=c.motion_model)
         self.model = CrowdDrivingPOMDP(task.scenario, task.vehicle, self.joint, self.params, self.rewards, self.porca)
-        self.solver = Despot(self.model, DespotConfig(scenarios=c.scenarios, depth=c.depth, xi=c.xi, pruning=c.pruning,
-                                                      time=c.time, trials=c.trials, max_policy_sim_len=c.max_policy_sim_len))
+        self.solver = Despot(self.model, c.search)
         self.belief = CrowdBelief(task.scenario, self.porca, task.vehicle, self.belief_params)
         self.rng = np.random.default_rng(task.seed)
         self.path = None
@@ -83,7 +86,7 @@ class POMDPPlanner(Planner):
         self.path_index = idx
         self.belief.update(obs.time, car, obs.ped_pos, obs.ped_vel)
         row = np.array([car[0], car[1], car[2], car[3], idx], float)
-        states, dirs = self.belief.sample(row, self.config.scenarios, self.params.n_peds, self.rng)
+        states, dirs = self.belief.sample(row, self.config.search.scenarios, self.params.n_peds, self.rng)
         self.model.set_context(self.path, self.task.goal, dirs)
         result = self.solver.search(states, self.rng)
         s = result.stats
@@ -103,13 +106,10 @@ class POMDPPlanner(Planner):
     def stats(self) -> dict:
         return dict(self._stats)
 
-    def describe(self) -> dict:
-        return asdict(self.config)
+
+def decoupled(**options) -> POMDPPlanner:
+    return POMDPPlanner(False, POMDPPlannerConfig.from_flat(**options))
 
 
-def decoupled(**config) -> POMDPPlanner:
-    return POMDPPlanner(False, POMDPPlannerConfig(**config))
-
-
-def joint(**config) -> POMDPPlanner:
-    return POMDPPlanner(True, POMDPPlannerConfig(**config))
+def joint(**options) -> POMDPPlanner:
+    return POMDPPlanner(True, POMDPPlannerConfig.from_flat(**options))
