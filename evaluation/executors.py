@@ -5,6 +5,7 @@ tasks with ``ray.wait``) is one more small class with the same method.
 from __future__ import annotations
 
 import multiprocessing as mp
+import os
 from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
@@ -27,6 +28,22 @@ class SerialExecutor:
             yield job, result
 
 
+def _die_with_parent(parent: int) -> None:
+    """Worker initializer: on Linux, have the kernel kill this worker when the runner dies, so
+    a killed run leaves no orphaned drives behind (elsewhere this does nothing)."""
+    import os
+    import signal
+
+    try:
+        import ctypes
+
+        ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        return
+    if os.getppid() != parent:  # the runner died before the signal was armed
+        os._exit(1)
+
+
 class LocalPoolExecutor:
     """``workers`` spawned processes, each running one SUMO at a time.
 
@@ -45,7 +62,8 @@ class LocalPoolExecutor:
         tries = {id(j): 0 for j in pending}
         ctx = mp.get_context("spawn")
         while pending:
-            with ProcessPoolExecutor(self.workers, mp_context=ctx) as pool:
+            with ProcessPoolExecutor(self.workers, mp_context=ctx, initializer=_die_with_parent,
+                                     initargs=(os.getpid(),)) as pool:
                 futures = {pool.submit(fn, j): j for j in pending}
                 broken = False
                 running: set = set()
