@@ -120,7 +120,7 @@ def _despot_episode(job: tuple) -> dict:
     problem, budget, seed, trials = job
     from .despot import DespotConfig
     from .despot.episode import run_episode
-    from .despot.problems import PROBLEMS, PRUNING
+    from .despot.problems import PRUNING
 
     config = DespotConfig(time=budget, trials=trials, pruning=PRUNING[problem])
     r = run_episode(_model(problem), config, seed)

@@ -9,7 +9,7 @@ from letsdrive_plugin.crowd_pomdp import ACC, CAR_COLS, CUR, DEC, PED_COLS, Crow
 from letsdrive_plugin.hybrid_astar import plan_path
 from letsdrive_plugin.planners import Observation, Task, make_planner
 from letsdrive_plugin.vehicle import VehicleParams
-from sumo_scenarios import load_scenario, map_sets
+from sumo_scenarios import load_scenario
 
 SC = load_scenario("cross-10")
 VEH = VehicleParams()
