@@ -388,7 +388,6 @@ class CrowdDrivingPOMDP(POMDP):
         self.porca_cfg = porca.as_array()
         self.obstacles = polygon_obstacles(scenario.buildings)
         self.discs = vehicle.discs()
-        self.state_dim = CAR_COLS + PED_COLS * params.n_peds
 
     def set_context(self, path: np.ndarray, goal: np.ndarray, ped_dirs: np.ndarray) -> None:
         """path (P, 3) intended path; goal (2,); ped_dirs (n_peds, G, 2) unit walking

@@ -57,10 +57,3 @@ class POMDP(ABC):
         :class:`~letsdrive_plugin.despot.belief.ParticleBelief` between searches."""
         raise NotImplementedError(f"{type(self).__name__} has no observation_prob for a particle filter")
 
-
-class GenerativeBelief(ABC):
-    """What DESPOT needs from a belief: K particles drawn from it."""
-
-    @abstractmethod
-    def sample(self, k: int, rng: np.random.Generator) -> np.ndarray:
-        """(k, D) particles."""
