@@ -153,9 +153,8 @@ def bench_despot(problem: str, budget: float, episodes: int, workers: int = 1, o
 
     store = EpisodeStore(out, key=key) if out else None
     done = store.load() if store else {}
-    jobs = [(problem, budget, seed, trials) for seed in range(episodes)]
-    todo = [j for j in jobs if (j[0], j[1], j[3], j[2]) not in done]
-    rows = [done[(j[0], j[1], j[3], j[2])] for j in jobs if (j[0], j[1], j[3], j[2]) in done]
+    rows = [done[(problem, budget, trials, s)] for s in range(episodes) if (problem, budget, trials, s) in done]
+    todo = [(problem, budget, s, trials) for s in range(episodes) if (problem, budget, trials, s) not in done]
     pool = mp.get_context("spawn").Pool(workers) if workers > 1 else None
     results = pool.imap_unordered(_despot_episode, todo) if pool else map(_despot_episode, todo)
     try:

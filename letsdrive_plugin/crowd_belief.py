@@ -58,6 +58,10 @@ def _walking_directions(pos, goal_nodes, clearance, half, res, waypoints, wdist,
     return out
 
 
+def _normal_pdf(x, sigma: float):
+    return np.exp(-0.5 * (np.asarray(x) / sigma) ** 2) / (sigma * math.sqrt(2 * math.pi))
+
+
 class CrowdBelief:
     """probs: (N, G + 1, 2) joint probabilities of (intention, mode) per world pedestrian."""
 
@@ -109,8 +113,7 @@ class CrowdBelief:
                 e_len = np.hypot(expected[:, 0], expected[:, 1])
                 ang = np.arctan2(disp[i, 1], disp[i, 0]) - np.arctan2(expected[:, 1], expected[:, 0])
                 ang = np.abs((ang + np.pi) % (2 * np.pi) - np.pi) if moved[i] > 1e-6 else np.pi
-                lik[:-1, m] = ((np.exp(-0.5 * (ang / p.sigma_angle) ** 2) / (p.sigma_angle * math.sqrt(2 * math.pi)) + p.floor)
-                               * (np.exp(-0.5 * ((moved[i] - e_len) / p.sigma_dist) ** 2) / (p.sigma_dist * math.sqrt(2 * math.pi)) + p.floor))
+                lik[:-1, m] = (_normal_pdf(ang, p.sigma_angle) + p.floor) * (_normal_pdf(moved[i] - e_len, p.sigma_dist) + p.floor)
             lik[-1, :] = p.stop_likelihood if moved[i] < p.stop_move else 0.0
             post = self.probs[i] * lik + p.smoothing / (2 * self.n_int)
             self.probs[i] = post / post.sum()
