@@ -62,11 +62,13 @@ def main(argv: list[str]) -> int:
 
     for spec in maps:  # build every network up front: a bad map fails before any drive
         load_scenario(spec)
-    from .runner import make_jobs, run_evaluation
+    from letsdrive_plugin.batch import make_jobs
+
+    from .runner import run_evaluation
 
     jobs = make_jobs(maps, planners, args.episodes, args.seed, planner_configs, mirror=args.mirror, n_peds=args.peds,
                      max_time=args.max_time,
-                     trajectory_dir=str(Path(args.out) / "trajectories") if args.trajectories else None)
+                     output_dir=str(Path(args.out) / "trajectories") if args.trajectories else None)
     rows = run_evaluation(jobs, args.out, workers=args.workers, progress=not args.no_progress)
     print(f"{len(rows)}/{len(jobs)} drives in {args.out}/episodes.jsonl; table in {args.out}/summary.md", file=sys.stderr)
     return 0 if len(rows) == len(jobs) else 1

@@ -1,82 +1,29 @@
-"""Batch runs: the jobs of an evaluation, the worker function, and the resumable loop.
-
-Episode ``i`` of every planner drives map ``maps[i % len(maps)]`` with seed ``base_seed + i``,
-so planners are compared on the same drives, and any row can be replayed with
-``letsdrive drive --map MAP --planner PLANNER --seed SEED``.
+"""Evaluation runs: the worker that drives a job and stores its row, and the resumable loop
+with the paper's table at the end (see :mod:`letsdrive_plugin.batch` for jobs and seeds).
 """
 from __future__ import annotations
 
-import sys
 import time
-from dataclasses import dataclass
-from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 
 import numpy as np
-from tqdm import tqdm
 
-from sumo_scenarios import MapSpec
+from letsdrive_plugin.batch import EpisodeJob, run_jobs
+from letsdrive_plugin.executors import Executor
+from letsdrive_plugin.records import EpisodeStore
 
-from .executors import Executor, LocalPoolExecutor, SerialExecutor
 from .report import write_summary
-from letsdrive_plugin.records import EpisodeStore, episode_key
-
-
-@dataclass(frozen=True)
-class EpisodeJob:
-    """One drive to run on the map ``spec``."""
-
-    spec: MapSpec
-    planner: str
-    seed: int
-    mirror: str = "sumo"
-    n_peds: int = 30
-    max_time: float = 120.0
-    trajectory_dir: str | None = None
-    planner_config: tuple[tuple[str, float], ...] = ()
-
-    @property
-    def settings(self) -> str:
-        """The settings that change a drive's outcome (the mirror does not)."""
-        extra = "".join(f",{k}={v:g}" for k, v in self.planner_config)
-        return f"peds={self.n_peds},max_time={self.max_time:g}{extra}"
-
-    def key(self) -> tuple:
-        return episode_key({"map": self.spec.name, "planner": self.planner, "seed": self.seed, "settings": self.settings})
-
-
-def make_jobs(maps: list[MapSpec], planners: list[str], episodes: int, base_seed: int = 0,
-              planner_configs: dict[str, dict] | None = None, **drive) -> list[EpisodeJob]:
-    """``episodes`` drives per planner, cycling over ``maps``; ``planner_configs`` maps a
-    planner name to its configuration overrides (e.g. a trial budget)."""
-    configs = planner_configs or {}
-    return [EpisodeJob(maps[i % len(maps)], p, base_seed + i, planner_config=tuple(sorted(configs.get(p, {}).items())), **drive)
-            for p in planners for i in range(episodes)]
-
-
-def _package_version() -> str:
-    try:
-        return version("letsdrive")
-    except PackageNotFoundError:
-        return "unknown"
 
 
 def run_episode(job: EpisodeJob) -> dict:
-    """Worker entry point: run the drive of ``job`` and return its row."""
-    from letsdrive_plugin.crowd import CrowdConfig
-    from letsdrive_plugin.drive import DriveConfig, run_drive
-    from letsdrive_plugin.planners import make_planner
-
+    """Worker entry point: run the drive of ``job`` and return its row (with the drive's
+    frames saved under ``job.output_dir`` if set)."""
     t0 = time.perf_counter()
-    result = run_drive(DriveConfig(map=job.spec, planner=job.planner, seed=job.seed, mirror=job.mirror,
-                                   max_time=job.max_time, crowd=CrowdConfig(n_peds=job.n_peds),
-                                   record=job.trajectory_dir is not None),
-                       make_planner(job.planner, **dict(job.planner_config)))
-    row = result.row()
-    row.update(settings=job.settings, mirror=job.mirror, version=_package_version(),
-               planner_config=dict(job.planner_config), wall_s=time.perf_counter() - t0)
-    if job.trajectory_dir is not None:
-        row["trajectory"] = str(save_trajectory(result, Path(job.trajectory_dir)))
+    result = job.run(record=job.output_dir is not None)
+    row = job.row(result)
+    row["wall_s"] = time.perf_counter() - t0
+    if job.output_dir is not None:
+        row["trajectory"] = str(save_trajectory(result, Path(job.output_dir)))
     return row
 
 
@@ -99,21 +46,6 @@ def run_evaluation(jobs: list[EpisodeJob], out_dir: Path, workers: int = 1, exec
     then rewrite the summaries.  Returns the rows of ``jobs`` (old and new)."""
     out_dir = Path(out_dir)
     store = EpisodeStore(out_dir / "episodes.jsonl")
-    done = store.load()
-    todo = [j for j in jobs if j.key() not in done]
-    executor = executor or (SerialExecutor() if workers == 1 else LocalPoolExecutor(workers))
-    failures = []
-    with tqdm(total=len(jobs), initial=len(jobs) - len(todo), unit="drive", disable=not progress,
-              file=sys.stderr, dynamic_ncols=True) as bar:
-        for job, result in executor.imap_unordered(run_episode, todo):
-            if isinstance(result, BaseException):
-                failures.append((job, result))
-            elif job.key() not in done:
-                store.append(result)
-                done[job.key()] = result
-            bar.update()
-    for job, exc in failures:
-        print(f"drive failed: map={job.spec.name} planner={job.planner} seed={job.seed}: {exc!r}", file=sys.stderr)
-    rows = [done[j.key()] for j in jobs if j.key() in done]
+    rows = run_jobs(jobs, run_episode, store, workers, executor, progress)
     write_summary(list(store.load().values()), out_dir)
     return rows

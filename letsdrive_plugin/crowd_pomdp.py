@@ -59,6 +59,15 @@ class Rewards:
     charge_accelerate: bool = False
     path_weight: float = 0.1
 
+    def of_step(self, accel: float, crash_speed: float | None = None) -> float:
+        """The reward of one executed decision step (what the tree's model pays, without the
+        joint planner's path shaping): time, the action charge for accel < 0 (and > 0 with
+        ``charge_accelerate``), and the crash penalty after a collision at ``crash_speed`` m/s."""
+        r = self.time + (self.accel if accel < 0 or (accel > 0 and self.charge_accelerate) else 0.0)
+        if crash_speed is not None:
+            r += self.crash * (crash_speed * crash_speed + self.crash_base)
+        return r
+
 
 @dataclass(frozen=True)
 class ModelParams:
@@ -94,6 +103,18 @@ class ModelParams:
             raise ValueError(f"motion_model must be one of {MOTION_MODELS}, got {self.motion_model!r}")
         if not (self.dt > 0 and self.n_peds >= 1 and 0 <= self.speed_noise <= 1):
             raise ValueError("ModelParams: dt > 0, n_peds >= 1, speed_noise in [0, 1]")
+
+
+def acceleration(acc_id: int, vehicle: VehicleParams) -> float:
+    """m/s^2 of Maintain / Accelerate / Decelerate (0 / 1 / 2)."""
+    return 0.0 if acc_id == CUR else (vehicle.max_accel if acc_id == ACC else -vehicle.max_accel)
+
+
+def joint_command(action: int, vehicle: VehicleParams) -> tuple[float, float]:
+    """(steer rad, accel m/s^2) of joint action ``action`` = steering index x 3 + acceleration
+    id, steering indices 0 .. 14 spanning -35 .. 35 degrees."""
+    steer = ((int(action) // 3) / (N_STEER // 2) - 1.0) * vehicle.max_steer
+    return float(steer), acceleration(int(action) % 3, vehicle)
 
 
 # Indices of the packed float parameters handed to the compiled code.

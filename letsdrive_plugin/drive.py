@@ -17,22 +17,19 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field, fields
 
 import numpy as np
 
 from sumo_scenarios import MapSpec, UserError, load_scenario
-from sumo_scenarios.scenario import RASTER_RES
 
-from .collision import car_discs, hits_building, pedestrians_hit
-from .crowd import Crowd, CrowdConfig
-from .planners import Observation, Planner, Task, make_planner
+from .crowd import CrowdConfig
+from .planners import Observation, Planner, make_planner
 from .porca import PorcaParams
-from .vehicle import CarState, VehicleParams
+from .vehicle import VehicleParams
+from .world import MIRRORS, World
 
-MIRRORS = ("sumo", "none")
 NEAR_RADIUS = 20.0  # m; "pedestrians near the car" in the drive statistics
-MIN_COLLISION_SPEED = 1e-3  # m/s; a pedestrian walking into a standing car is not counted (authors' rule)
 
 
 @dataclass(frozen=True)
@@ -41,7 +38,8 @@ class DriveConfig:
 
     map: a shipped map name, a JSON description path, or a :class:`MapSpec`.  planner: a name from
     ``letsdrive_plugin.planners.PLANNERS``.  mirror: "sumo" (libsumo mirror) or "none".
-    Times in s, distances in m.
+    Times in s, distances in m.  record: keep every step's :class:`Frame` (for rendering);
+    log_decisions: keep every decision's :class:`Decision` (for expert data).
     """
 
     map: str | MapSpec = "cross-10"
@@ -53,6 +51,7 @@ class DriveConfig:
     stop_on_collision: bool = False
     sim_dt: float = 0.1
     record: bool = False
+    log_decisions: bool = False
     crowd: CrowdConfig = field(default_factory=CrowdConfig)
     porca: PorcaParams = field(default_factory=PorcaParams)
     vehicle: VehicleParams = field(default_factory=VehicleParams)
@@ -79,6 +78,19 @@ class Frame:
 
 
 @dataclass
+class Decision:
+    """One decision of the planner: what it saw (``obs``), what it commanded, the path it
+    intended from there ((P, 2) m, or None), and the first collision until the next decision
+    (``crash_speed``: the car's speed then, m/s; None without one)."""
+
+    obs: Observation
+    steer: float
+    accel: float
+    path: np.ndarray | None
+    crash_speed: float | None = None
+
+
+@dataclass
 class DriveResult:
     """The outcome of a drive; :meth:`row` is the JSON line the evaluation stores."""
 
@@ -101,56 +113,28 @@ class DriveResult:
     start_arm: int
     goal_arm: int
     frames: list[Frame] = field(default_factory=list, repr=False)
+    log: list[Decision] = field(default_factory=list, repr=False)
 
     def row(self) -> dict:
-        d = asdict(self)
-        d.pop("frames")
-        return d
-
-
-def _choose_start_goal(scenario, rng: np.random.Generator) -> tuple[int, int, np.ndarray]:
-    n = len(scenario.spec.arms)
-    start = int(rng.integers(n))
-    goal = int((start + 1 + rng.integers(n - 1)) % n)
-    x, y, yaw = scenario.ego_starts[start]
-    # The paper randomises the car's initial direction too: a few degrees either way.
-    yaw += math.radians(rng.uniform(-10.0, 10.0))
-    return start, goal, np.array([x, y, yaw])
+        return {f.name: getattr(self, f.name) for f in fields(self) if f.name not in ("frames", "log")}
 
 
 def run_drive(config: DriveConfig, planner: Planner | None = None) -> DriveResult:
     """Run one drive.  ``planner`` overrides ``config.planner`` (its name is still recorded)."""
     scenario = load_scenario(config.map)
     planner = planner or make_planner(config.planner)
-    seeds = np.random.SeedSequence(config.seed).spawn(3)
-    rng_task, rng_crowd = np.random.default_rng(seeds[0]), np.random.default_rng(seeds[1])
-    start_arm, goal_arm, pose = _choose_start_goal(scenario, rng_task)
-    veh = config.vehicle
-    car = CarState(*pose, v=0.0)
-    goal = scenario.ego_goals[goal_arm]
-    offsets, radii = veh.discs()
-    disc_pos, disc_vel, _ = car_discs(car.x, car.y, car.yaw, car.v, offsets, radii)
-    crowd = Crowd(scenario, rng_crowd, config.crowd, config.porca, keep_clear=disc_pos)
-    planner.reset(Task(scenario, veh, goal.copy(), scenario.ego_goal_node(goal_arm), int(seeds[2].generate_state(1)[0])))
-
-    mirror = None
-    if config.mirror == "sumo":
-        from .sumo_bridge import SumoMirror  # libsumo loads only when mirroring
-
-        mirror = SumoMirror(scenario.sumocfg, config.crowd.n_peds, config.seed, veh.front, veh.rear, 2 * veh.half_width)
+    world = World(scenario, config.seed, config.crowd, config.porca, config.vehicle, config.mirror, config.sim_dt)
     try:
-        return _loop(config, scenario, planner, car, crowd, goal, mirror, start_arm, goal_arm)
+        planner.reset(world.task())
+        return _loop(config, world, planner)
     finally:
-        if mirror is not None:
-            mirror.close()
+        world.close()
 
 
-def _loop(config, scenario, planner, car, crowd, goal, mirror, start_arm, goal_arm) -> DriveResult:
-    veh = config.vehicle
-    offsets, radii = veh.discs()
+def _loop(config: DriveConfig, world: World, planner: Planner) -> DriveResult:
     steps_per_decision = max(1, int(round(planner.decision_period / config.sim_dt)))
     max_steps = int(round(config.max_time / config.sim_dt))
-    command = None
+    car, crowd = world.car, world.crowd
     decision_ms: list[float] = []
     near_counts: list[int] = []
     braking = False
@@ -158,11 +142,11 @@ def _loop(config, scenario, planner, car, crowd, goal, mirror, start_arm, goal_a
     was_ped, was_building = False, False
     path_length = 0.0
     frames: list[Frame] = []
-    outcome, t = "timeout", 0.0
+    log: list[Decision] = []
+    outcome = "timeout"
     for step in range(max_steps):
-        t = step * config.sim_dt
         if step % steps_per_decision == 0:
-            obs = Observation(t, car.as_array(), crowd.pos.copy(), crowd.vel.copy(), goal.copy())
+            obs = world.observation()
             t0 = time.perf_counter()
             command = planner.act(obs)
             decision_ms.append((time.perf_counter() - t0) * 1e3)
@@ -170,41 +154,37 @@ def _loop(config, scenario, planner, car, crowd, goal, mirror, start_arm, goal_a
             decelerations += int(brake and not braking)
             braking = brake
             near_counts.append(int(np.sum(np.hypot(*(crowd.pos - car.as_array()[:2]).T) < NEAR_RADIUS)))
-        disc_pos, disc_vel, _ = car_discs(car.x, car.y, car.yaw, car.v, offsets, radii)
-        crowd.step(config.sim_dt, disc_pos, disc_vel, radii)
+            if config.log_decisions:
+                log.append(Decision(obs, command.steer, command.accel, planner.intended_path()))
         x0, y0 = car.x, car.y
-        car.step(command.steer, command.accel, config.sim_dt, veh)
+        contact = world.step(command.steer, command.accel)
         path_length += math.hypot(car.x - x0, car.y - y0)
-        if mirror is not None:
-            mirror.push(car.x, car.y, car.yaw, crowd.pos)
-        hit_ped = car.v > MIN_COLLISION_SPEED and len(
-            pedestrians_hit(car.x, car.y, car.yaw, veh.front, veh.rear, veh.half_width, crowd.pos, config.porca.radius)) > 0
-        hit_building = hits_building(car.x, car.y, car.yaw, veh.front, veh.rear, veh.half_width,
-                                     scenario.clearance, scenario.half, RASTER_RES)
-        ped_hits += int(hit_ped and not was_ped)
-        building_hits += int(hit_building and not was_building)
-        was_ped, was_building = hit_ped, hit_building
-        t = (step + 1) * config.sim_dt
+        ped_onset, building_onset = contact.pedestrian and not was_ped, contact.building and not was_building
+        ped_hits += int(ped_onset)
+        building_hits += int(building_onset)
+        was_ped, was_building = contact.pedestrian, contact.building
+        if log and (ped_onset or building_onset) and log[-1].crash_speed is None:
+            log[-1].crash_speed = car.v
         if config.record:
-            frames.append(Frame(t, car.as_array(), crowd.pos.copy(), crowd.intention.copy(), hit_ped or hit_building))
-        if (hit_ped or hit_building) and config.stop_on_collision:
+            frames.append(Frame(world.time, car.as_array(), crowd.pos.copy(), crowd.intention.copy(), contact.any))
+        if contact.any and config.stop_on_collision:
             outcome = "collision"
             break
-        if math.hypot(car.x - goal[0], car.y - goal[1]) <= config.goal_tolerance:
+        if world.goal_distance() <= config.goal_tolerance:
             outcome = "success"
             break
-        if abs(car.x) > scenario.half or abs(car.y) > scenario.half:
+        if world.off_map():
             outcome = "left_map"
             break
+    t = round(world.time, 6)
     # The first decision also loads the planner's compiled code; it is not a planning time.
     ms = np.asarray(decision_ms[1:] or decision_ms)
     return DriveResult(
-        map=scenario.name, planner=planner.name, seed=config.seed, outcome=outcome,
+        map=world.scenario.name, planner=planner.name, seed=config.seed, outcome=outcome,
         success=outcome == "success", collision=ped_hits + building_hits > 0,
-        ped_collisions=ped_hits, building_collisions=building_hits, time=round(t, 6),
-        time_to_goal=round(t, 6) if outcome == "success" else None, decelerations=decelerations,
+        ped_collisions=ped_hits, building_collisions=building_hits, time=t,
+        time_to_goal=t if outcome == "success" else None, decelerations=decelerations,
         decisions=len(ms), decision_ms_mean=float(ms.mean()), decision_ms_p95=float(np.percentile(ms, 95)),
-        path_length=path_length, mean_peds_near=float(np.mean(near_counts)),
-        start_arm=start_arm, goal_arm=goal_arm, frames=frames,
+        path_length=float(path_length), mean_peds_near=float(np.mean(near_counts)),
+        start_arm=world.start_arm, goal_arm=world.goal_arm, frames=frames, log=log,
     )
-

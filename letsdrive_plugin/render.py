@@ -11,7 +11,7 @@ from PIL import Image
 from sumo_scenarios import Scenario, UserError
 from sumo_scenarios.render import Canvas, draw_map
 
-from .drive import DriveResult
+from .drive import DriveResult, Frame
 from .vehicle import VehicleParams
 
 CAR = (40, 160, 40)
@@ -26,43 +26,57 @@ def _goal_colours(n: int) -> np.ndarray:
     return cv2.cvtColor(hsv, cv2.COLOR_HSV2BGR)[0]
 
 
-def drive_frames(scenario: Scenario, result: DriveResult, vehicle: VehicleParams = VehicleParams(),
-                 px_per_m: float = 10.0, every: int = 2, ped_radius: float = 0.25) -> list[np.ndarray]:
-    """RGB frames: map, pedestrians coloured by hidden goal (grey = stop) with a faint line to
-    it, the car's footprint (red while colliding), its path so far and its goal."""
-    if not result.frames:
-        raise UserError("this drive was not recorded; run it with record=True")
-    canvas = Canvas(scenario, px_per_m)
-    base = draw_map(scenario, canvas, annotate=False)
-    colours = _goal_colours(len(scenario.ped_goals))
-    goal = scenario.ego_goals[result.goal_arm]
-    trail = []
-    out = []
-    corners = np.array([[vehicle.front, vehicle.half_width], [-vehicle.rear, vehicle.half_width],
-                        [-vehicle.rear, -vehicle.half_width], [vehicle.front, -vehicle.half_width]])
-    for k, f in enumerate(result.frames):
-        trail.append(f.car[:2])
-        if k % every and k != len(result.frames) - 1:
-            continue
-        img = base.copy()
-        for g, c in zip(scenario.ped_goals, colours):
-            canvas.circle(img, g, 0.4, tuple(int(v) for v in c))
+class TopDownView:
+    """Draws the world from above: map, pedestrians coloured by hidden goal (grey = stop) with
+    a faint line to it, the car's footprint (red while colliding), its trail and its goal."""
+
+    def __init__(self, scenario: Scenario, vehicle: VehicleParams = VehicleParams(), px_per_m: float = 10.0,
+                 ped_radius: float = 0.25):
+        self.scenario, self.ped_radius = scenario, ped_radius
+        self.canvas = Canvas(scenario, px_per_m)
+        self.base = draw_map(scenario, self.canvas, annotate=False)
+        self.colours = [tuple(int(v) for v in c) for c in _goal_colours(len(scenario.ped_goals))]
+        self.corners = np.array([[vehicle.front, vehicle.half_width], [-vehicle.rear, vehicle.half_width],
+                                 [-vehicle.rear, -vehicle.half_width], [vehicle.front, -vehicle.half_width]])
+
+    def draw(self, frame: Frame, goal: np.ndarray, trail: list | np.ndarray, caption: str = "") -> np.ndarray:
+        """An RGB image (H, W, 3) uint8 of ``frame``; ``trail`` (T, 2) m: the car's path so far."""
+        canvas, sc, img = self.canvas, self.scenario, self.base.copy()
+        for g, c in zip(sc.ped_goals, self.colours):
+            canvas.circle(img, g, 0.4, c)
         canvas.circle(img, goal, 2.0, CAR, thickness=2)
         if len(trail) > 1:
             pts = np.round(canvas.px(np.asarray(trail))).astype(np.int32)
             cv2.polylines(img, [pts], False, PATH, 2, cv2.LINE_AA)
-        for p, it in zip(f.ped_pos, f.intention):
-            colour = STOPPED if it >= len(colours) else tuple(int(v) for v in colours[it])
-            if it < len(colours):
-                a, b = canvas.px(p), canvas.px(scenario.ped_goals[it])
+        for p, it in zip(frame.ped_pos, frame.intention):
+            if not np.all(np.isfinite(p)):
+                continue
+            walking = it < len(self.colours)
+            if walking:
+                a, b = canvas.px(p), canvas.px(sc.ped_goals[it])
                 cv2.line(img, tuple(int(v) for v in a), tuple(int(v) for v in b), (215, 215, 215), 1, cv2.LINE_AA)
-            canvas.circle(img, p, ped_radius, colour)
-        x, y, yaw, v = f.car
+            canvas.circle(img, p, self.ped_radius, self.colours[it] if walking else STOPPED)
+        x, y, yaw, v = frame.car
         rot = np.array([[math.cos(yaw), -math.sin(yaw)], [math.sin(yaw), math.cos(yaw)]])
-        canvas.poly(img, corners @ rot.T + (x, y), CAR_HIT if f.colliding else CAR)
-        cv2.putText(img, f"{scenario.name} {result.planner} seed {result.seed}  t={f.t:5.1f}s v={v:.2f}m/s",
-                    (6, 16), cv2.FONT_HERSHEY_SIMPLEX, 0.42, (0, 0, 0), 1, cv2.LINE_AA)
-        out.append(cv2.cvtColor(img, cv2.COLOR_BGR2RGB))
+        canvas.poly(img, self.corners @ rot.T + (x, y), CAR_HIT if frame.colliding else CAR)
+        text = f"{caption}  t={frame.t:5.1f}s v={v:.2f}m/s"
+        cv2.putText(img, text, (6, 16), cv2.FONT_HERSHEY_SIMPLEX, 0.42, (0, 0, 0), 1, cv2.LINE_AA)
+        return cv2.cvtColor(img, cv2.COLOR_BGR2RGB)
+
+
+def drive_frames(scenario: Scenario, result: DriveResult, vehicle: VehicleParams = VehicleParams(),
+                 px_per_m: float = 10.0, every: int = 2) -> list[np.ndarray]:
+    """RGB frames of a recorded drive, every ``every``-th step and the last."""
+    if not result.frames:
+        raise UserError("this drive was not recorded; run it with record=True")
+    view = TopDownView(scenario, vehicle, px_per_m)
+    goal = scenario.ego_goals[result.goal_arm]
+    caption = f"{scenario.name} {result.planner} seed {result.seed}"
+    trail, out = [], []
+    for k, f in enumerate(result.frames):
+        trail.append(f.car[:2])
+        if k % every == 0 or k == len(result.frames) - 1:
+            out.append(view.draw(f, goal, trail, caption))
     return out
 
 

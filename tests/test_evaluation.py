@@ -7,7 +7,7 @@ import time
 
 import pytest
 
-from evaluation.executors import LocalPoolExecutor, WorkerDied
+from letsdrive_plugin.executors import LocalPoolExecutor, WorkerDied
 from evaluation.metrics import summarize
 from letsdrive_plugin.records import EpisodeStore
 

@@ -32,10 +32,20 @@ def test_every_map_loads_in_sumo_and_poses_read_back_within_1cm(name):
             assert np.max(np.hypot(*(np.asarray(ped_back) - peds).T)) < 0.01
 
 
-def test_a_second_simulation_in_one_process_is_refused():
+def test_a_second_libsumo_simulation_is_refused_and_auto_runs_it_over_traci():
     sc = load_scenario("cross-10")
-    with SumoMirror(sc.sumocfg, 1, seed=0, front=3.6, rear=0.8, width=1.9):
+    with SumoMirror(sc.sumocfg, 2, seed=0, front=3.6, rear=0.8, width=1.9) as first:
+        assert first.backend == "libsumo"
         with pytest.raises(SimulationRunning, match="already running"):
-            SumoMirror(sc.sumocfg, 1, seed=0, front=3.6, rear=0.8, width=1.9)
-    # Once closed, a new one may start.
-    SumoMirror(sc.sumocfg, 1, seed=0, front=3.6, rear=0.8, width=1.9).close()
+            SumoMirror(sc.sumocfg, 1, seed=0, front=3.6, rear=0.8, width=1.9, backend="libsumo")
+        with SumoMirror(sc.sumocfg, 2, seed=0, front=3.6, rear=0.8, width=1.9) as second:
+            assert second.backend == "traci"
+            peds = np.array([[1.0, 2.0], [-3.0, 0.5]])
+            for sim in (first, second):
+                sim.push(-10.0, -2.0, 0.3, peds)
+            (a, pa), (b, pb) = first.read_back(), second.read_back()
+            assert np.allclose(a, b, atol=1e-6) and np.allclose(pa, pb, atol=1e-6)
+            assert first.time == second.time
+    # Once closed, libsumo is free again.
+    with SumoMirror(sc.sumocfg, 1, seed=0, front=3.6, rear=0.8, width=1.9) as again:
+        assert again.backend == "libsumo"

@@ -59,6 +59,11 @@ class Planner(ABC):
     def act(self, obs: Observation) -> Command:
         """The command for the next ``decision_period`` seconds."""
 
+    def intended_path(self) -> np.ndarray | None:
+        """The path (P, 2) m the planner means to drive from the last decision on, if it has
+        one (the history images' path channel)."""
+        return None
+
     def stats(self) -> dict:
         """Per-decision statistics of the last :meth:`act` (e.g. a search's tree size)."""
         return {}

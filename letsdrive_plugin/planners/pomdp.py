@@ -10,15 +10,14 @@ Both decide at 3 Hz with a 0.3 s CPU budget per search, or a fixed trial count
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, fields, replace
 
 import numpy as np
 
 from ..crowd_belief import BeliefParams, CrowdBelief
-from ..crowd_pomdp import ACC, CUR, N_STEER, CrowdDrivingPOMDP, ModelParams, Rewards
+from ..crowd_pomdp import CrowdDrivingPOMDP, ModelParams, Rewards, acceleration, joint_command
 from ..despot import Despot, DespotConfig
-from ..hybrid_astar import NoPathError, plan_path
+from ..intended_path import IntendedPath
 from ..porca import PorcaParams
 from ..pursuit import path_target, pursuit_steer
 from .base import Command, Observation, Planner, Task
@@ -64,44 +63,29 @@ class POMDPPlanner(Planner):
         self.solver = Despot(self.model, c.search)
         self.belief = CrowdBelief(task.scenario, self.porca, task.vehicle, self.belief_params)
         self.rng = np.random.default_rng(task.seed)
-        self.path = None
-        self.path_index = 0
-
-    def _replan(self, car: np.ndarray) -> None:
-        try:
-            self.path = plan_path(self.task.scenario, tuple(car[:3]), tuple(self.task.goal), self.task.vehicle)
-        except NoPathError:
-            if self.path is None:  # nothing better: head straight for the goal
-                self.path = np.linspace([car[0], car[1], car[2]], [*self.task.goal, car[2]], 40)
-        self.path_index = 0
+        self.intended = IntendedPath(task.scenario, task.vehicle, task.goal, c.replan_offset)
 
     def act(self, obs: Observation) -> Command:
         car = obs.car
-        if self.path is None:
-            self._replan(car)
-        idx, _, _ = path_target(self.path, car[0], car[1], self.path_index, 0.0)
-        if math.hypot(self.path[idx, 0] - car[0], self.path[idx, 1] - car[1]) > self.config.replan_offset:
-            self._replan(car)
-            idx = 0
-        self.path_index = idx
+        idx = self.intended.update(car)
+        path = self.intended.path
         self.belief.update(obs.time, car, obs.ped_pos, obs.ped_vel)
         row = np.array([car[0], car[1], car[2], car[3], idx], float)
         states, dirs = self.belief.sample(row, self.config.search.scenarios, self.params.n_peds, self.rng)
-        self.model.set_context(self.path, self.task.goal, dirs)
+        self.model.set_context(path, self.task.goal, dirs)
         result = self.solver.search(states, self.rng)
         s = result.stats
         self._stats = {"trials": s.trials, "nodes": s.nodes, "max_depth": s.max_depth, "mean_depth": s.mean_depth,
                        "root_lower": s.root_lower, "root_upper": s.root_upper, "search_s": s.time_total}
         veh = self.task.vehicle
         if self.joint:
-            steer = ((result.action // 3) / (N_STEER // 2) - 1.0) * veh.max_steer
-            acc_id = result.action % 3
-        else:
-            _, tx, ty = path_target(self.path, car[0], car[1], idx, self.params.lookahead)
-            steer = pursuit_steer(car[0], car[1], car[2], tx, ty, veh.wheelbase, veh.max_steer)
-            acc_id = result.action
-        accel = 0.0 if acc_id == CUR else (veh.max_accel if acc_id == ACC else -veh.max_accel)
-        return Command(float(steer), float(accel))
+            return Command(*joint_command(result.action, veh))
+        _, tx, ty = path_target(path, car[0], car[1], idx, self.params.lookahead)
+        steer = pursuit_steer(car[0], car[1], car[2], tx, ty, veh.wheelbase, veh.max_steer)
+        return Command(float(steer), acceleration(result.action, veh))
+
+    def intended_path(self) -> np.ndarray | None:
+        return None if self.intended.path is None else self.intended.remaining()
 
     def stats(self) -> dict:
         return dict(self._stats)

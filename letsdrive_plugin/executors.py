@@ -1,4 +1,4 @@
-"""Where drives run.  An executor maps a function over jobs and yields ``(job, result)`` as
+"""Where batch jobs run.  An executor maps a function over jobs and yields ``(job, result)`` as
 each finishes, in any order; the runner only needs that, so a cluster backend (e.g. Ray
 tasks with ``ray.wait``) is one more small class with the same method.
 """

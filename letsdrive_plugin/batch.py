@@ -1,0 +1,104 @@
+"""Batch runs of drives: the job of one drive and the resumable loop that runs many.
+
+Evaluation (``letsdrive evaluate``) and expert-data collection (``letsdrive collect``) are
+both this loop with their own worker function.  Job ``i`` of every planner drives map
+``maps[i % len(maps)]`` with seed ``base_seed + i``, so planners are compared on the same
+drives, and any row replays with ``letsdrive drive --map MAP --planner PLANNER --seed SEED``.
+
+Rows go to an :class:`~letsdrive_plugin.records.EpisodeStore` as each drive finishes; a
+rerun skips the keys already there, so a killed run loses no finished drive and never counts
+one twice.
+"""
+from __future__ import annotations
+
+import sys
+from collections.abc import Callable
+from dataclasses import dataclass
+from importlib.metadata import PackageNotFoundError, version
+
+from tqdm import tqdm
+
+from sumo_scenarios import MapSpec
+
+from .executors import Executor, LocalPoolExecutor, SerialExecutor
+from .records import EpisodeStore, episode_key
+
+
+@dataclass(frozen=True)
+class EpisodeJob:
+    """One drive to run on the map ``spec``; ``output_dir`` is where its worker writes files
+    (trajectories, data shards), if any."""
+
+    spec: MapSpec
+    planner: str
+    seed: int
+    mirror: str = "sumo"
+    n_peds: int = 30
+    max_time: float = 120.0
+    output_dir: str | None = None
+    planner_config: tuple[tuple[str, float], ...] = ()
+
+    @property
+    def settings(self) -> str:
+        """The settings that change a drive's outcome (the mirror does not)."""
+        extra = "".join(f",{k}={v:g}" for k, v in self.planner_config)
+        return f"peds={self.n_peds},max_time={self.max_time:g}{extra}"
+
+    def key(self) -> tuple:
+        return episode_key({"map": self.spec.name, "planner": self.planner, "seed": self.seed, "settings": self.settings})
+
+    def run(self, **drive):
+        """Drive it (``drive``: further :class:`DriveConfig` fields); returns the DriveResult."""
+        from .crowd import CrowdConfig
+        from .drive import DriveConfig, run_drive
+        from .planners import make_planner
+
+        config = DriveConfig(map=self.spec, planner=self.planner, seed=self.seed, mirror=self.mirror,
+                             max_time=self.max_time, crowd=CrowdConfig(n_peds=self.n_peds), **drive)
+        return run_drive(config, make_planner(self.planner, **dict(self.planner_config)))
+
+    def row(self, result) -> dict:
+        """The drive's row with this job's settings and the package version."""
+        row = result.row()
+        row.update(settings=self.settings, mirror=self.mirror, version=package_version(),
+                   planner_config=dict(self.planner_config))
+        return row
+
+
+def make_jobs(maps: list[MapSpec], planners: list[str], episodes: int, base_seed: int = 0,
+              planner_configs: dict[str, dict] | None = None, **job) -> list[EpisodeJob]:
+    """``episodes`` drives per planner, cycling over ``maps``; ``planner_configs`` maps a
+    planner name to its configuration overrides (e.g. a trial budget)."""
+    configs = planner_configs or {}
+    return [EpisodeJob(maps[i % len(maps)], p, base_seed + i, planner_config=tuple(sorted(configs.get(p, {}).items())), **job)
+            for p in planners for i in range(episodes)]
+
+
+def package_version() -> str:
+    try:
+        return version("letsdrive")
+    except PackageNotFoundError:
+        return "unknown"
+
+
+def run_jobs(jobs: list[EpisodeJob], worker: Callable[[EpisodeJob], dict], store: EpisodeStore, workers: int = 1,
+             executor: Executor | None = None, progress: bool = True, unit: str = "drive") -> list[dict]:
+    """Run the jobs whose keys are not yet in ``store`` with ``worker`` (a picklable
+    module-level function), appending each row as it finishes.  Returns the rows of ``jobs``
+    that are in the store (old and new); failures are reported on stderr."""
+    done = store.load()
+    todo = [j for j in jobs if j.key() not in done]
+    executor = executor or (SerialExecutor() if workers == 1 else LocalPoolExecutor(workers))
+    failures = []
+    with tqdm(total=len(jobs), initial=len(jobs) - len(todo), unit=unit, disable=not progress,
+              file=sys.stderr, dynamic_ncols=True) as bar:
+        for job, result in executor.imap_unordered(worker, todo):
+            if isinstance(result, BaseException):
+                failures.append((job, result))
+            elif job.key() not in done:
+                store.append(result)
+                done[job.key()] = result
+            bar.update()
+    for job, exc in failures:
+        print(f"{unit} failed: map={job.spec.name} planner={job.planner} seed={job.seed}: {exc!r}", file=sys.stderr)
+    return [done[j.key()] for j in jobs if j.key() in done]

@@ -1,0 +1,59 @@
+"""Action types of the crowd-driving env, built by ``{"type": ...}`` configs
+(:func:`action_factory`), in the manner of highway-env's ``ActionType``.
+
+- ``JointDiscrete``: the paper's 45 joint actions, index = steering index x 3 + acceleration
+  id (0 Maintain, 1 Accelerate, 2 Decelerate), steering -35 .. 35 degrees in 5 degree steps —
+  the joint POMDP's own action numbering.
+- ``Continuous``: [acceleration, steering] in [-1, 1]^2 (highway-env's order), scaled to the
+  car's +-max_accel m/s^2 and +-max_steer rad.
+
+Ours rather than highway-env's: its action types drive its own ``Vehicle`` classes; ours
+return a (steer, accel) command for our bicycle model.
+"""
+from __future__ import annotations
+
+import numpy as np
+from gymnasium import spaces
+
+from ..crowd_pomdp import N_STEER, joint_command
+from ..vehicle import VehicleParams
+
+
+class ActionType:
+    def __init__(self, env, **kwargs) -> None:
+        self.env = env
+
+    def space(self) -> spaces.Space:
+        raise NotImplementedError
+
+    def command(self, action) -> tuple[float, float]:
+        """(steer rad, accel m/s^2) for ``action``."""
+        raise NotImplementedError
+
+
+class JointDiscreteAction(ActionType):
+    def space(self) -> spaces.Space:
+        return spaces.Discrete(3 * N_STEER)
+
+    def command(self, action) -> tuple[float, float]:
+        return joint_command(int(action), self.env.vehicle)
+
+
+class ContinuousAction(ActionType):
+    def space(self) -> spaces.Space:
+        return spaces.Box(-1.0, 1.0, (2,), np.float32)
+
+    def command(self, action) -> tuple[float, float]:
+        veh: VehicleParams = self.env.vehicle
+        acc, steer = np.clip(np.asarray(action, np.float64), -1.0, 1.0)
+        return float(steer * veh.max_steer), float(acc * veh.max_accel)
+
+
+ACTIONS = {"JointDiscrete": JointDiscreteAction, "Continuous": ContinuousAction}
+
+
+def action_factory(env, config: dict) -> ActionType:
+    kind = config.get("type")
+    if kind not in ACTIONS:
+        raise ValueError(f"unknown action type {kind!r}; known: {', '.join(ACTIONS)}")
+    return ACTIONS[kind](env, **{k: v for k, v in config.items() if k != "type"})
