@@ -13,6 +13,11 @@
   return +- standard error (sqrt(population variance / N), as the authors' tool), trials per
   step, decision wall time.  With ``--out FILE`` every episode is a JSON line and a rerun
   resumes.
+- ``bench raster``: microseconds per 9 x 32 x 32 history image, one at a time and batched,
+  on the histories of a recorded drive (cross-10, 30 pedestrians, the Hybrid A* path), and
+  the largest difference from the OpenCV 1024-pixel pyramid reference.
+- ``bench env --mirror sumo|none``: env steps (decisions) per second of
+  ``letsdrive/Map-v0`` with random joint actions and history-image observations.
 """
 from __future__ import annotations
 
@@ -173,6 +178,67 @@ def bench_despot(problem: str, budget: float, episodes: int, workers: int = 1, o
             "steps_mean": float(np.mean([r["steps"] for r in rows]))}
 
 
+def bench_raster(repeats: int = 5, batch: int = 64, map_name: str = "cross-10") -> dict:
+    from sumo_scenarios import load_scenario
+
+    from .drive import DriveConfig, run_drive
+    from .intended_path import IntendedPath
+    from .raster import HistoryRaster, history_window
+
+    sc = load_scenario(map_name)
+    drive = run_drive(DriveConfig(map=map_name, seed=0, mirror="none", max_time=30.0, record=True))
+    frames = drive.frames[2::3]  # one per decision
+    cars, peds = np.stack([f.car for f in frames]), np.stack([f.ped_pos for f in frames])
+    raster = HistoryRaster(sc)
+    intended = IntendedPath(sc, raster.vehicle, sc.ego_goals[drive.goal_arm])
+    inputs = []
+    for k in range(len(frames)):
+        intended.update(cars[k])
+        inputs.append((*history_window(cars, peds, k, raster.layout.frames), intended.remaining().copy()))
+    out = raster.image(*inputs[0])  # compile
+    single = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        for c, p, path in inputs:
+            raster.image(c, p, path, out=out)
+        single.append((time.perf_counter() - t0) / len(inputs))
+    c_b = np.stack([inputs[k % len(inputs)][0] for k in range(batch)])
+    p_b = np.stack([inputs[k % len(inputs)][1] for k in range(batch)])
+    path, starts = intended.path[:, :2], np.zeros(batch, np.int64)
+    raster.images(c_b, p_b, path, starts)
+    batched = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        raster.images(c_b, p_b, path, starts)
+        batched.append((time.perf_counter() - t0) / batch)
+    err = max(float(np.abs(raster.image(*x) - raster.reference(*x)).max()) for x in inputs[::10])
+    return {"us_per_image": float(np.median(single) * 1e6), "us_per_image_batched": float(np.median(batched) * 1e6),
+            "images": len(inputs), "batch": batch, "max_abs_error_vs_reference": err,
+            "shape": list(out.shape), "map": map_name, "peds": int(peds.shape[1])}
+
+
+def bench_env(mirror: str, steps: int = 600, map_name: str = "cross-10") -> dict:
+    import gymnasium as gym
+
+    env = gym.make("letsdrive/Map-v0", map=map_name, config={"mirror": mirror})
+    env.action_space.seed(0)
+    env.reset(seed=0)
+    env.step(env.action_space.sample())  # compile
+    done, episodes = 0, 1
+    t0 = time.perf_counter()
+    env.reset(seed=1)
+    while done < steps:
+        _, _, term, trunc, _ = env.step(env.action_space.sample())
+        done += 1
+        if term or trunc:
+            env.reset()
+            episodes += 1
+    wall = time.perf_counter() - t0
+    env.close()
+    return {"mirror": mirror, "steps": done, "episodes": episodes, "steps_per_s": done / wall,
+            "sim_seconds_per_s": done * 0.3 / wall, "observation": "HistoryImage", "map": map_name}
+
+
 def main(argv: list[str]) -> int:
     p = ArgumentParser(prog="letsdrive bench", description="Speed benchmarks (results go to BENCHMARKS.md).")
     sub = p.add_subparsers(dest="what", required=True)
@@ -201,8 +267,23 @@ def main(argv: list[str]) -> int:
     x.add_argument("--workers", type=int, default=1)
     x.add_argument("--out", default=None, help="JSON-lines log of episodes; a rerun resumes from it")
     x.add_argument("--json", action="store_true")
+    r = sub.add_parser("raster", help="history images, microseconds per image")
+    r.add_argument("--json", action="store_true")
+    e = sub.add_parser("env", help="gymnasium env steps per second")
+    e.add_argument("--mirror", default="sumo", choices=("sumo", "none"))
+    e.add_argument("--steps", type=int, default=600)
+    e.add_argument("--json", action="store_true")
     args = p.parse_args(argv)
-    if args.what == "planner":
+    if args.what == "raster":
+        out = bench_raster()
+        text = (f"history image {out['shape']}: {out['us_per_image']:.1f} us each, {out['us_per_image_batched']:.1f} us "
+                f"batched; max difference from the pyramid reference {out['max_abs_error_vs_reference']:.1e}")
+    elif args.what == "env":
+        if args.steps < 1:
+            p.error("--steps must be >= 1")
+        out = bench_env(args.mirror, args.steps)
+        text = f"env, mirror={args.mirror}: {out['steps_per_s']:.0f} steps/s ({out['sim_seconds_per_s']:.0f}x real time)"
+    elif args.what == "planner":
         if args.scenarios < 1 or args.seconds <= 0:
             p.error("--scenarios must be >= 1 and --seconds > 0")
         out = bench_planner(args.planner, args.scenarios, args.motion, args.seconds)

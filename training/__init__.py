@@ -1,2 +1,2 @@
-"""Expert data collection, datasets, network training and checkpoint export (coming with the
-history-image and expert issues)."""
+"""Expert data collection (``letsdrive collect``, :mod:`training.collect`) and datasets
+(:mod:`training.dataset`); network training and checkpoint export come next."""

@@ -1,0 +1,106 @@
+"""The gymnasium envs: registration, the env checker, seeding, rewards, vector envs with SUMO."""
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+import letsdrive_plugin  # noqa: F401  (registers the ids)
+from letsdrive_plugin.envs import ENVS
+from letsdrive_plugin.envs.crowd_env import CrowdDrivingEnv
+from letsdrive_plugin.world import World
+from sumo_scenarios import load_scenario
+
+
+def test_ids_are_registered_on_import():
+    for env_id in ENVS:
+        assert env_id in gym.registry
+    assert gym.spec("letsdrive/Map-v0").max_episode_steps == 360
+
+
+@pytest.mark.parametrize("mirror", ["none", "sumo"])
+def test_env_checker_passes(mirror):
+    env = gym.make("letsdrive/Map-v0", map="t-12", render_mode="rgb_array", config={"mirror": mirror})
+    check_env(env.unwrapped)
+    env.close()
+
+
+def test_kinematics_and_continuous_types_pass_the_checker():
+    env = gym.make("letsdrive/Junction-v0", config={"mirror": "none", "observation": {"type": "Kinematics"},
+                                                    "action": {"type": "Continuous"}})
+    check_env(env.unwrapped, skip_render_check=True)
+    obs, _ = env.reset(seed=4)
+    assert obs.shape == (22, 7) and obs[0, 0] == 1.0 and obs[1, 0] == 1.0  # the car, its goal
+    assert np.all(np.abs(obs) <= 1.0)
+    assert env.unwrapped.world.scenario.spec.family == "junction"
+    env.close()
+
+
+def test_reset_seed_starts_the_drive_of_that_seed():
+    env = gym.make("letsdrive/Map-v0", map="cross-12", config={"mirror": "none"})
+    env.reset(seed=17)
+    world = World(load_scenario("cross-12"), 17, mirror="none")
+    assert np.array_equal(env.unwrapped.world.car.as_array(), world.car.as_array())
+    assert np.array_equal(env.unwrapped.world.crowd.pos, world.crowd.pos)
+    env.close()
+
+
+def test_same_seed_and_actions_give_the_same_episode():
+    def run():
+        env = gym.make("letsdrive/Crossroad-v0", config={"mirror": "none"})
+        env.action_space.seed(5)
+        obs, info = env.reset(seed=5)
+        total, frames = 0.0, [obs]
+        for _ in range(40):
+            obs, r, term, trunc, info = env.step(env.action_space.sample())
+            total += r
+            frames.append(obs)
+            if term or trunc:
+                break
+        env.close()
+        return total, np.stack(frames), info
+
+    a, b = run(), run()
+    assert a[0] == b[0] and np.array_equal(a[1], b[1]) and a[2] == b[2]
+
+
+def test_rewards_follow_the_paper():
+    env = CrowdDrivingEnv({"mirror": "none", "peds": 0, "action": {"type": "Continuous"}})
+    env.reset(seed=0)
+    _, r_keep, *_ = env.step(np.array([0.0, 0.0]))
+    _, r_accel, *_ = env.step(np.array([1.0, 0.0]))
+    _, r_brake, *_ = env.step(np.array([-1.0, 0.0]))
+    assert (r_keep, r_accel, r_brake) == pytest.approx((-0.1, -0.1, -0.2))
+    # Driving straight at full throttle into the crowd of a dense map ends in a paid collision.
+    env = CrowdDrivingEnv({"mirror": "none", "peds": 200, "maps": ["cross-08"], "action": {"type": "Continuous"}})
+    env.reset(seed=1)
+    for _ in range(300):
+        _, r, term, trunc, info = env.step(np.array([1.0, 0.0]))
+        if term or trunc:
+            break
+    assert info["outcome"] in ("collision", "left_map", "success")
+    if info["outcome"] == "collision":
+        assert r <= -0.1 - 1000 * 0.5
+
+
+def test_bad_config_is_one_clear_error():
+    with pytest.raises(ValueError, match="unknown config keys"):
+        CrowdDrivingEnv({"pedestrians": 3})
+    with pytest.raises(ValueError, match="unknown observation type"):
+        CrowdDrivingEnv({"observation": {"type": "Lidar"}})
+    with pytest.raises(ValueError, match="mirror"):
+        CrowdDrivingEnv({"mirror": "traci"})
+
+
+def test_async_vector_env_runs_one_sumo_per_worker():
+    envs = gym.vector.AsyncVectorEnv(
+        [lambda: gym.make("letsdrive_plugin:letsdrive/Map-v0", map="t-12", config={"mirror": "sumo"})] * 2,
+        context="spawn")
+    try:
+        obs, _ = envs.reset(seed=[0, 1])
+        assert obs.shape == (2, 9, 32, 32)
+        for _ in range(5):
+            obs, rewards, term, trunc, infos = envs.step(envs.action_space.sample())
+        assert obs.shape == (2, 9, 32, 32) and rewards.shape == (2,)
+        assert not np.array_equal(obs[0], obs[1])  # different seeds, different drives
+    finally:
+        envs.close()

@@ -1,0 +1,85 @@
+"""History images: the fast rasteriser equals the paper's 1024-pixel pyramid construction."""
+import cv2
+import numpy as np
+import pytest
+
+from letsdrive_plugin.raster import (CAR_CHANNELS, PATH_CHANNEL, History, HistoryLayout, HistoryRaster,
+                                     history_window, pyramid_operator)
+from sumo_scenarios import load_scenario
+
+
+@pytest.fixture(scope="module")
+def raster():
+    return HistoryRaster(load_scenario("test-five-arm"))
+
+
+def _random_history(rng, n_peds=25):
+    x, y, yaw = rng.uniform(-12, 12), rng.uniform(-12, 12), rng.uniform(-np.pi, np.pi)
+    steps = np.arange(4)[:, None] * 0.4
+    cars = np.column_stack([x - steps[:, 0] * np.cos(yaw), y - steps[:, 0] * np.sin(yaw),
+                            np.full(4, yaw) + rng.normal(0, 0.05, 4)])
+    peds = rng.uniform(-19.9, 19.9, (4, n_peds, 2))
+    peds[:, :3] = np.inf  # absent pedestrians
+    # A smooth path ahead (0.2 m spacing, a gentle turn), cut where it leaves the window.
+    heading = yaw + np.cumsum(np.full(150, rng.uniform(-0.02, 0.02)))
+    path = np.column_stack([x, y]) + np.cumsum(0.2 * np.column_stack([np.cos(heading), np.sin(heading)]), 0)
+    inside = np.all(np.abs(path) < 19.9, axis=1)
+    return cars, peds, path[: np.argmin(inside) if not inside.all() else len(path)]
+
+
+def test_pyramid_operator_is_five_opencv_pyrdowns():
+    img = np.random.default_rng(0).random((1024, 1024)).astype(np.float32)
+    ref = img
+    for _ in range(5):
+        ref = cv2.pyrDown(ref)
+    a = pyramid_operator(1024, 5)
+    assert a.shape == (32, 1024)
+    assert np.abs(a @ img @ a.T - ref).max() < 1e-5
+
+
+def test_images_equal_the_opencv_pyramid_reference(raster):
+    rng = np.random.default_rng(1)
+    for _ in range(12):
+        cars, peds, path = _random_history(rng)
+        fast, ref = raster.image(cars, peds, path), raster.reference(cars, peds, path)
+        assert fast.shape == (9, 32, 32) and fast.dtype == np.float32
+        assert np.abs(fast - ref).max() < 1e-5
+        assert 0.0 <= fast.min() and fast.max() <= 1.0 + 1e-6
+
+
+def test_channels_hold_what_the_layout_says(raster):
+    cars = np.array([[-10.0, -2.0, 0.0]] * 4)
+    cars[:, 0] -= np.arange(4) * 2.0  # driving east, newest first
+    peds = np.full((4, 2, 2), np.inf)
+    peds[0, 0] = (5.0, 5.0)
+    img = raster.image(cars, peds, np.array([[-10.0, -2.0], [15.0, -2.0]]))
+    cell = HistoryLayout()
+
+    def peak(ch):
+        return np.unravel_index(np.argmax(ch), ch.shape)
+
+    r, c = peak(img[0] - raster.static)  # the pedestrian at (5, 5): column 20, row 12 of 32
+    assert (r, c) == (int((20 - 5) / 40 * cell.size), int((5 + 20) / 40 * cell.size))
+    assert np.allclose(img[1], raster.static)  # nobody at t-1
+    assert img[PATH_CHANNEL][:, 24].max() > 0.5 and img[PATH_CHANNEL][:, 2].max() == 0  # path x in [-10, 15]
+    centres = [np.average(np.arange(32), weights=img[ch].sum(0)) for ch in CAR_CHANNELS]
+    assert np.all(np.diff(centres) < 0)  # the footprint at t is east of the one at t-1, ...
+
+
+def test_one_function_serves_batches_and_the_tracked_history(raster):
+    rng = np.random.default_rng(2)
+    cars, peds, path = _random_history(rng)
+    batch = raster.images(np.stack([cars, cars]), np.stack([peds, peds]), path, np.array([0, 40]))
+    assert np.array_equal(batch[0], raster.image(cars, peds, path))
+    assert np.array_equal(batch[1], raster.image(cars, peds, path[40:]))
+    history = History(4)
+    seq_cars, seq_peds = cars[::-1], peds[::-1]  # oldest first
+    history.push(seq_cars[0], seq_peds[0])
+    c, p = history.arrays()
+    assert np.array_equal(c, np.repeat(seq_cars[:1], 4, 0))  # a short history repeats its oldest frame
+    for k in range(1, 4):
+        history.push(seq_cars[k], seq_peds[k])
+    c, p = history.arrays()
+    assert np.array_equal(c, cars) and np.array_equal(p, peds)
+    wc, wp = history_window(seq_cars, seq_peds, 3, 4)
+    assert np.array_equal(wc, c) and np.array_equal(wp, p)

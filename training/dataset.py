@@ -1,0 +1,52 @@
+"""Reading expert datasets written by :mod:`training.collect`."""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from letsdrive_plugin.records import EpisodeStore
+from sumo_scenarios import UserError
+
+from .collect import FORMAT
+
+
+def load_manifest(root: Path) -> dict:
+    path = Path(root) / "manifest.json"
+    try:
+        data = json.loads(path.read_text())
+    except (OSError, json.JSONDecodeError) as exc:
+        raise UserError(f"{root} is not an expert dataset ({path}: {exc})") from None
+    if data.get("format") != FORMAT:
+        raise UserError(f"{path}: format {data.get('format')!r}, expected {FORMAT!r}")
+    return data
+
+
+def load_samples(root: Path, collision_free: bool = False) -> dict[str, np.ndarray]:
+    """Every sample of the drives indexed in ``root/episodes.jsonl`` (optionally only
+    collision-free drives), concatenated in index order, with ``map`` and ``seed`` per sample;
+    ``path_offsets`` index the concatenated ``path``."""
+    root = Path(root)
+    load_manifest(root)
+    rows = sorted(EpisodeStore(root / "episodes.jsonl").load().values(), key=lambda r: (r["map"], r["seed"]))
+    parts: dict[str, list] = {}
+    base = 0
+    for row in rows:
+        if collision_free and row["collision"]:
+            continue
+        with np.load(root / row["shard"]) as z:
+            shard = {k: z[k] for k in z.files}
+        n = len(shard["step"])
+        offsets = shard.pop("path_offsets")
+        parts.setdefault("path_offsets", []).append(offsets[:-1] + base)
+        base += int(offsets[-1])
+        for k, v in shard.items():
+            parts.setdefault(k, []).append(v)
+        parts.setdefault("map", []).append(np.full(n, row["map"]))
+        parts.setdefault("seed", []).append(np.full(n, row["seed"], np.int64))
+    if not parts:
+        raise UserError(f"{root} holds no finished drives")
+    out = {k: np.concatenate(v) for k, v in parts.items()}
+    out["path_offsets"] = np.append(out["path_offsets"], base)
+    return out
