@@ -1,14 +1,12 @@
 """Expert data collection: labels match the drive, shards resume safely, the committed sample loads."""
 import json
-import os
-import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import kill_when_rows
 
 from letsdrive_plugin.batch import EpisodeJob
 from letsdrive_plugin.raster import HistoryRaster, history_window
@@ -73,16 +71,8 @@ def _collect(out, *extra):
 
 def test_killed_collection_resumes_without_duplicates(tmp_path):
     out = tmp_path / "data"
-    proc = subprocess.Popen(_collect(out), start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     log = out / "episodes.jsonl"
-    deadline = time.time() + 240
-    while time.time() < deadline and proc.poll() is None:
-        if log.exists() and len(log.read_text().splitlines()) >= 2:
-            break
-        time.sleep(0.05)
-    os.killpg(proc.pid, signal.SIGKILL)
-    proc.wait()
-    before = [json.loads(line) for line in log.read_text().splitlines() if line.endswith("}")]
+    before = kill_when_rows(_collect(out), log)
     assert 2 <= len(before) < 6
     done = subprocess.run(_collect(out), capture_output=True, text=True, timeout=600)
     assert done.returncode == 0, done.stderr

@@ -6,6 +6,7 @@ import sys
 import time
 
 import pytest
+from conftest import kill_when_rows
 
 from letsdrive_plugin.executors import LocalPoolExecutor, WorkerDied
 from evaluation.metrics import summarize
@@ -68,16 +69,8 @@ def test_killed_evaluation_resumes_without_losing_or_repeating_drives(tmp_path):
     out = tmp_path / "run"
     cmd = [sys.executable, "-m", "letsdrive_plugin.cli", "evaluate", "--maps", "cross-10,t-08", "--episodes", "8",
            "--workers", "2", "--mirror", "none", "--out", str(out), "--no-progress"]
-    proc = subprocess.Popen(cmd, start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     log = out / "episodes.jsonl"
-    deadline = time.time() + 240
-    while time.time() < deadline and proc.poll() is None:
-        if log.exists() and len(log.read_text().splitlines()) >= 2:
-            break
-        time.sleep(0.05)
-    os.killpg(proc.pid, signal.SIGKILL)  # the runner and its workers, mid-run
-    proc.wait()
-    before = [json.loads(l) for l in log.read_text().splitlines() if l.endswith("}")]
+    before = kill_when_rows(cmd, log)
     assert 2 <= len(before) < 8
     done = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
     assert done.returncode == 0, done.stderr

@@ -17,6 +17,7 @@ from gymnasium import spaces
 
 from ..crowd_pomdp import N_STEER, joint_command
 from ..vehicle import VehicleParams
+from .factory import build
 
 
 class ActionType:
@@ -53,7 +54,4 @@ ACTIONS = {"JointDiscrete": JointDiscreteAction, "Continuous": ContinuousAction}
 
 
 def action_factory(env, config: dict) -> ActionType:
-    kind = config.get("type")
-    if kind not in ACTIONS:
-        raise ValueError(f"unknown action type {kind!r}; known: {', '.join(ACTIONS)}")
-    return ACTIONS[kind](env, **{k: v for k, v in config.items() if k != "type"})
+    return build(ACTIONS, "action", env, config)

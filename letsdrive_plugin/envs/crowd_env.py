@@ -21,7 +21,6 @@ import copy
 from dataclasses import fields
 
 import gymnasium as gym
-import numpy as np
 
 from sumo_scenarios import MapSpec, load_scenario, resolve_maps
 

@@ -18,6 +18,7 @@ import numpy as np
 from gymnasium import spaces
 
 from ..raster import HistoryLayout, HistoryRaster
+from .factory import build
 
 if TYPE_CHECKING:
     from .crowd_env import CrowdDrivingEnv
@@ -106,7 +107,4 @@ OBSERVATIONS = {"HistoryImage": HistoryImageObservation, "Kinematics": Kinematic
 
 
 def observation_factory(env, config: dict) -> ObservationType:
-    kind = config.get("type")
-    if kind not in OBSERVATIONS:
-        raise ValueError(f"unknown observation type {kind!r}; known: {', '.join(OBSERVATIONS)}")
-    return OBSERVATIONS[kind](env, **{k: v for k, v in config.items() if k != "type"})
+    return build(OBSERVATIONS, "observation", env, config)

@@ -1,0 +1,61 @@
+"""The options every batch command shares (``letsdrive evaluate``, ``letsdrive collect``) and
+the jobs they make."""
+from __future__ import annotations
+
+import argparse
+
+from sumo_scenarios import UserError, load_scenario, resolve_maps
+
+from .batch import EpisodeJob, make_jobs
+from .planners import PLANNERS, SEARCH_PLANNERS
+
+
+def add_batch_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--maps", default="train", help="train, test, all, or comma-separated map names / JSON paths")
+    p.add_argument("--episodes", type=int, default=12, help="drives per planner, cycling over the maps")
+    p.add_argument("--seed", type=int, default=0, help="seed of the first drive; drive i uses seed + i")
+    p.add_argument("--workers", type=int, default=1, help="worker processes (one SUMO each)")
+    p.add_argument("--peds", type=int, default=30, help="pedestrians per map")
+    p.add_argument("--max-time", type=float, default=120.0, help="seconds before a timeout")
+    p.add_argument("--mirror", default="sumo", choices=("sumo", "none"))
+    p.add_argument("--trials", default=None,
+                   help="search planners' trials per decision: N for all, or NAME=N,NAME=N (reproducible rows)")
+    p.add_argument("--no-progress", action="store_true")
+
+
+def trial_budgets(spec: str | None, planners: list[str]) -> dict[str, dict]:
+    """``--trials`` as {planner: {"trials": n}} for the search planners among ``planners``."""
+    if spec is None:
+        return {}
+    try:
+        if "=" not in spec:
+            n = int(spec)
+            out = {p: {"trials": n} for p in planners if p in SEARCH_PLANNERS}
+        else:
+            out = {}
+            for part in spec.split(","):
+                name, value = part.split("=")
+                if name.strip() not in SEARCH_PLANNERS:
+                    raise UserError(f"--trials: {name.strip()} is not a search planner ({', '.join(SEARCH_PLANNERS)})")
+                out[name.strip()] = {"trials": int(value)}
+    except ValueError:
+        raise UserError(f"--trials {spec!r}: use a number or NAME=N,NAME=N") from None
+    if any(c["trials"] < 1 for c in out.values()):
+        raise UserError("--trials must be >= 1")
+    return out
+
+
+def batch_jobs(args: argparse.Namespace, planners: list[str], output_dir: str | None) -> list[EpisodeJob]:
+    """Check the shared options and the planner names, build every map's network (a bad map
+    fails before any drive), and make the jobs."""
+    if args.episodes < 1 or args.workers < 1 or args.seed < 0 or not 0 <= args.peds <= 2000 or args.max_time <= 0:
+        raise UserError("--episodes and --workers must be >= 1, --seed >= 0, --peds in [0, 2000], --max-time > 0")
+    for name in planners:
+        if name not in PLANNERS:
+            raise UserError(f"unknown planner {name!r}; known planners: {', '.join(PLANNERS)}")
+    configs = trial_budgets(args.trials, planners)
+    maps = resolve_maps(args.maps)
+    for spec in maps:
+        load_scenario(spec)
+    return make_jobs(maps, planners, args.episodes, args.seed, configs, mirror=args.mirror, n_peds=args.peds,
+                     max_time=args.max_time, output_dir=output_dir)
