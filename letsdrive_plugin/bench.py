@@ -211,9 +211,12 @@ def bench_raster(repeats: int = 5, batch: int = 64, map_name: str = "cross-10") 
         t0 = time.perf_counter()
         raster.images(c_b, p_b, path, starts)
         batched.append((time.perf_counter() - t0) / batch)
-    err = max(float(np.abs(raster.image(*x) - raster.reference(*x)).max()) for x in inputs[::10])
+    t0 = time.perf_counter()
+    refs = [raster.reference(*x) for x in inputs[::10]]
+    ref_us = (time.perf_counter() - t0) / len(refs) * 1e6
+    err = max(float(np.abs(raster.image(*x) - ref).max()) for x, ref in zip(inputs[::10], refs))
     return {"us_per_image": float(np.median(single) * 1e6), "us_per_image_batched": float(np.median(batched) * 1e6),
-            "images": len(inputs), "batch": batch, "max_abs_error_vs_reference": err,
+            "us_per_reference_image": ref_us, "images": len(inputs), "batch": batch, "max_abs_error_vs_reference": err,
             "shape": list(out.shape), "map": map_name, "peds": int(peds.shape[1])}
 
 

@@ -105,6 +105,17 @@ class ModelParams:
             raise ValueError("ModelParams: dt > 0, n_peds >= 1, speed_noise in [0, 1]")
 
 
+def state_history(rows: np.ndarray, n_peds: int) -> tuple[np.ndarray, np.ndarray]:
+    """A particle's history for the history images (:mod:`.raster`): ``rows`` (T, D) its states
+    at a tree node and the node's ancestors, newest first; returns (T, 3) car poses and
+    (T, n_peds, 2) pedestrian positions, empty slots as inf (absent)."""
+    rows = np.asarray(rows, float)
+    peds = rows[:, CAR_COLS:CAR_COLS + PED_COLS * n_peds].reshape(len(rows), n_peds, PED_COLS)
+    pos = peds[..., :2].copy()
+    pos[peds[..., 3] < 0] = np.inf
+    return rows[:, :3].copy(), pos
+
+
 def acceleration(acc_id: int, vehicle: VehicleParams) -> float:
     """m/s^2 of Maintain / Accelerate / Decelerate (0 / 1 / 2)."""
     return 0.0 if acc_id == CUR else (vehicle.max_accel if acc_id == ACC else -vehicle.max_accel)
@@ -371,11 +382,11 @@ def _step_all(states, action, randoms, joint, path, goal, ped_dirs, n_peds, stop
 
 
 @njit(cache=True)
-def _rollouts(states, randoms, first, joint, path, goal, ped_dirs, n_peds, stop_id, prm, porca_model, porca_cfg,
-              ob_pt, ob_next, ob_prev, ob_dir, ob_convex, disc_off, disc_r, clearance, half, res):
+def _rollouts(states, streams, scenarios, depth, horizon, first, joint, path, goal, ped_dirs, n_peds, stop_id, prm,
+              porca_model, porca_cfg, ob_pt, ob_next, ob_prev, ob_dir, ob_convex, disc_off, disc_r, clearance, half, res):
     """Smart-policy rollouts, one per scenario (all start with the node's default move), ended
     by the braking bound."""
-    k, horizon = randoms.shape
+    k = states.shape[0]
     gamma = prm[K_GAMMA]
     values = np.zeros(k)
     for i in range(k):
@@ -383,8 +394,9 @@ def _rollouts(states, randoms, first, joint, path, goal, ped_dirs, n_peds, stop_
         disc, done = 1.0, False
         for t in range(horizon):
             a = first if t == 0 else smart_action(row, n_peds, joint, path, prm)
-            r, _, done = advance(row, a, randoms[i, t], joint, path, goal, ped_dirs, n_peds, stop_id, prm, porca_model,
-                                 porca_cfg, ob_pt, ob_next, ob_prev, ob_dir, ob_convex, disc_off, disc_r, clearance, half, res)
+            r, _, done = advance(row, a, streams[scenarios[i], depth + t], joint, path, goal, ped_dirs, n_peds, stop_id,
+                                 prm, porca_model, porca_cfg, ob_pt, ob_next, ob_prev, ob_dir, ob_convex, disc_off, disc_r,
+                                 clearance, half, res)
             values[i] += disc * r
             disc *= gamma
             if done:
@@ -442,6 +454,6 @@ class CrowdDrivingPOMDP(POMDP):
     def default_action(self, states, weights):
         return int(smart_action(states[0], self.params.n_peds, self.joint, self.path, self.prm))
 
-    def rollout(self, states, randoms):
+    def rollout(self, states, streams, scenarios, depth, horizon):
         first = self.default_action(states, None)
-        return _rollouts(states, np.ascontiguousarray(randoms), first, *self._args()), first
+        return _rollouts(states, streams, scenarios, depth, horizon, first, *self._args()), first

@@ -140,7 +140,7 @@ def test_rocksample_model():
 
 def test_tag_compiled_rollout_matches_the_generic_one():
     class Generic(Tag):
-        def rollout(self, states, randoms):
+        def rollout(self, states, streams, scenarios, depth, horizon):
             return None
 
     rng = np.random.default_rng(3)

@@ -83,3 +83,27 @@ def test_one_function_serves_batches_and_the_tracked_history(raster):
     assert np.array_equal(c, cars) and np.array_equal(p, peds)
     wc, wp = history_window(seq_cars, seq_peds, 3, 4)
     assert np.array_equal(wc, c) and np.array_equal(wp, p)
+
+
+def test_a_search_particle_draws_like_the_world_it_came_from():
+    """The tree's history (particle rows of a node and its ancestors) and the simulator's give
+    the same image when they hold the same car and pedestrians."""
+    from letsdrive_plugin.crowd_pomdp import CAR_COLS, PED_COLS, state_history
+
+    sc = load_scenario("cross-10")
+    raster = HistoryRaster(sc)
+    rng = np.random.default_rng(5)
+    cars, peds, path = _random_history(rng, n_peds=6)
+    peds[:, :3] = rng.uniform(-15, 15, (4, 3, 2))  # all six present
+    rows = np.zeros((4, CAR_COLS + PED_COLS * 8))
+    rows[:, :3] = cars
+    for j in range(8):
+        b = CAR_COLS + PED_COLS * j
+        if j < 6:
+            rows[:, b:b + 2] = peds[:, j]
+            rows[:, b + 3] = 1.0  # an intention
+        else:
+            rows[:, b + 3] = -1.0  # an empty slot
+    c, p = state_history(rows, 8)
+    assert np.isinf(p[:, 6:]).all()
+    assert np.array_equal(raster.image(c, p, path), raster.image(cars, peds, path))

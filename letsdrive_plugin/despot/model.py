@@ -44,12 +44,14 @@ class POMDP(ABC):
         (the closed-form :meth:`lower_bound` is then the node's lower bound)."""
         return None
 
-    def rollout(self, states: np.ndarray, randoms: np.ndarray) -> tuple[np.ndarray, int] | None:
+    def rollout(self, states: np.ndarray, streams: np.ndarray, scenarios: np.ndarray, depth: int,
+                horizon: int) -> tuple[np.ndarray, int] | None:
         """Optional compiled form of the default-policy rollout: (k,) discounted values of each
         particle (the closed-form bound added where the rollout stops) and the first action.
-        ``randoms`` (k, T) are the scenarios' streams from the node's depth on; the rollout runs
-        at most T steps.  It must behave as the solver's generic rollout, which is used when
-        this returns None."""
+        Particle i is scenario ``scenarios[i]``; its random number t steps on is
+        ``streams[scenarios[i], depth + t]`` (streams (K, D + 1), read in place rather than
+        copied); the rollout runs at most ``horizon`` steps.  It must behave as the solver's
+        generic rollout, which is used when this returns None."""
         return None
 
     def observation_prob(self, states: np.ndarray, action: int, obs: int) -> np.ndarray:

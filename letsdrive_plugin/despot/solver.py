@@ -20,6 +20,7 @@ from dataclasses import dataclass, field
 from typing import Protocol
 
 import numpy as np
+from numba import njit
 
 from .model import POMDP
 from .tree import ActionNode, BeliefNode, backup, update_action, update_belief
@@ -119,7 +120,7 @@ class Despot:
     def _default_move(self, node: BeliefNode) -> tuple[float, int]:
         k, cfg = self.config.scenarios, self.config
         horizon = min(cfg.max_policy_sim_len, cfg.depth - node.depth)
-        compiled = self.model.rollout(node.states, self.streams[node.scenarios, node.depth:node.depth + horizon])
+        compiled = self.model.rollout(node.states, self.streams, node.scenarios, node.depth, horizon)
         if compiled is not None:
             return float(compiled[0].sum() / k), int(compiled[1])
         action = self.model.default_action(node.states, np.full(len(node.states), 1.0 / k))
@@ -280,11 +281,19 @@ class Despot:
 
 def _groups(obs: np.ndarray, keep: np.ndarray) -> list[np.ndarray]:
     """Indices of the kept particles, grouped by observation (in increasing observation order)."""
+    order, cuts = _group_order(obs, keep)
+    return [order[cuts[j]:cuts[j + 1]] for j in range(len(cuts) - 1)]
+
+
+@njit(cache=True)
+def _group_order(obs, keep):
+    """The kept indices sorted stably by observation, and the group boundaries in that order."""
     idx = np.flatnonzero(keep)
-    if len(idx) == 0:
-        return []
-    o = obs[idx]
-    order = np.argsort(o, kind="stable")
-    o_sorted = o[order]
-    cuts = np.flatnonzero(np.diff(o_sorted)) + 1
-    return np.split(idx[order], cuts)
+    order = idx[np.argsort(obs[idx], kind="mergesort")]
+    cuts = [0]
+    for j in range(1, len(order)):
+        if obs[order[j]] != obs[order[j - 1]]:
+            cuts.append(j)
+    if len(order):
+        cuts.append(len(order))
+    return order, np.array(cuts, np.int64)

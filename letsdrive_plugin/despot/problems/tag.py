@@ -103,79 +103,84 @@ def _step(states, action, randoms, move, opponent):
 
 
 @njit(cache=True)
-def _mode_mdp_rollout(states, randoms, best, move, opponent, gamma, base):
+def _mode_mdp_rollout(states, streams, scenarios, depth, horizon, best, move, opponent, gamma, base, counts, relabel):
     """MODE-MDP rollouts of a particle set, split by observation as the generic rollout does:
-    every group of particles with one history plays the MDP action of its most frequent state.
-    ``randoms`` is (T, k), time-major, so each step reads contiguous numbers."""
-    horizon, k = randoms.shape
+    every group of particles with one history plays the MDP action of its most frequent state
+    (ties: the smallest state id, as ``bincount().argmax()``).
+
+    ``counts`` (2, >= k, states) int32 is zeroed scratch: this step's (group, state) counts in
+    one half, the next step's filled in the other while the particles move, and each entry
+    cleared once read, so a step is two passes over the live particles whatever the number of
+    groups.  ``relabel`` (>= k (cells + 1),) int64 maps (group, observation) to the next step's
+    group; it is all -1 between steps and calls."""
+    k = states.shape[0]
     n_states = N_CELLS * N_CELLS
     r, o = states[:, 0].copy(), states[:, 1].copy()
     group = np.zeros(k, np.int64)
-    n_groups = 1
-    alive = np.ones(k, np.bool_)
     value = np.zeros(k)
-    first = NORTH
-    disc = 1.0
-    live = np.empty(k, np.int64)
+    live = np.arange(k)
+    best_count = np.zeros(k, np.int64)
+    best_id = np.zeros(k, np.int64)
+    action = np.zeros(k, np.int64)
+    used = np.empty(k, np.int64)
+    for i in range(k):
+        counts[0, 0, r[i] * N_CELLS + o[i]] += 1
+    m, n_groups, cur, first, disc = k, 1, 0, NORTH, 1.0
     for t in range(horizon):
-        m = 0
-        for i in range(k):
-            if alive[i]:
-                live[m] = i
-                m += 1
         if m == 0:
             break
-        action = np.empty(n_groups, np.int64)
-        if m > 48:
-            counts = np.zeros((n_groups, n_states), np.int64)
-            for q in range(m):
-                i = live[q]
-                counts[group[i], r[i] * N_CELLS + o[i]] += 1
-            for g in range(n_groups):
-                mode = np.argmax(counts[g])  # ties: the smallest state id, as bincount().argmax()
-                action[g] = best[mode // N_CELLS, mode % N_CELLS]
-        else:  # few particles: count pairwise instead of clearing a table of all states
-            best_count = np.zeros(n_groups, np.int64)
-            best_id = np.full(n_groups, n_states, np.int64)
-            for q in range(m):
-                i = live[q]
-                sid = r[i] * N_CELLS + o[i]
-                c = 0
-                for q2 in range(m):
-                    i2 = live[q2]
-                    if group[i2] == group[i] and r[i2] * N_CELLS + o[i2] == sid:
-                        c += 1
-                g = group[i]
-                if c > best_count[g] or (c == best_count[g] and sid < best_id[g]):
-                    best_count[g], best_id[g] = c, sid
-            for g in range(n_groups):
-                action[g] = best[best_id[g] // N_CELLS, best_id[g] % N_CELLS] if best_id[g] < n_states else NORTH
-        if t == 0:
-            first = action[0]
-        relabel = np.full(n_groups * (N_CELLS + 1), -1, np.int64)
-        n_next = 0
+        table, nxt_table = counts[cur], counts[1 - cur]
+        best_count[:n_groups] = 0
+        best_id[:n_groups] = n_states
         for q in range(m):
             i = live[q]
-            a = action[group[i]]
+            g, sid = group[i], r[i] * N_CELLS + o[i]
+            c = table[g, sid]
+            if c > best_count[g] or (c == best_count[g] and sid < best_id[g]):
+                best_count[g], best_id[g] = c, sid
+        for g in range(n_groups):
+            action[g] = best[best_id[g] // N_CELLS, best_id[g] % N_CELLS]
+        if t == 0:
+            first = action[0]
+        m_next, n_next = 0, 0
+        for q in range(m):
+            i = live[q]
+            g = group[i]
+            table[g, r[i] * N_CELLS + o[i]] = 0
+            a = action[g]
             if a == TAG and r[i] == o[i]:
                 value[i] += disc * 10.0
-                alive[i] = False
                 continue
             value[i] += disc * (-10.0 if a == TAG else -1.0)
             nr = r[i] if a == TAG else move[r[i], a]
-            o[i] = opponent[r[i], o[i], min(int(randoms[t, i] * 5.0), 4)]
+            o[i] = opponent[r[i], o[i], min(int(streams[scenarios[i], depth + t] * 5.0), 4)]
             r[i] = nr
-            code = group[i] * (N_CELLS + 1) + (ON_OPPONENT if nr == o[i] else nr)
+            code = g * (N_CELLS + 1) + (ON_OPPONENT if nr == o[i] else nr)
             if relabel[code] < 0:
                 relabel[code] = n_next
+                used[n_next] = code
                 n_next += 1
             group[i] = relabel[code]
-        n_groups = max(n_next, 1)
+            nxt_table[group[i], nr * N_CELLS + o[i]] += 1
+            live[m_next] = i
+            m_next += 1
+        for j in range(n_next):
+            relabel[used[j]] = -1
+        m, n_groups, cur = m_next, max(n_next, 1), 1 - cur
         disc *= gamma
-    for i in range(k):
-        if alive[i]:
-            value[i] += disc * base
+    for q in range(m):  # still going at the horizon: the base bound, and leave the scratch clean
+        i = live[q]
+        value[i] += disc * base
+        counts[cur, group[i], r[i] * N_CELLS + o[i]] = 0
     return value, first
+
+
+@njit(cache=True)
+def _sp_bound(states, table):
+    out = np.empty(states.shape[0])
+    for i in range(states.shape[0]):
+        out[i] = table[states[i, 0], states[i, 1]]
+    return out
 
 
 def _mdp_q(gamma: float, tol: float = 1e-6) -> np.ndarray:
@@ -205,15 +210,17 @@ class Tag(POMDP):
         self.discount = discount
         self.q = _mdp_q(discount)
         self.best = self.q.argmax(-1)
+        self._counts = np.zeros((2, 0, N_CELLS * N_CELLS), np.int32)  # the rollout's scratch tables
+        self._relabel = np.zeros(0, np.int64)
+        g = discount ** DIST
+        self._sp = -(1.0 - g) / (1.0 - discount) + 10.0 * g  # SP bound of every (robot, opponent)
 
     def step(self, states, action, randoms):
         return _step(states, action, randoms, MOVE, OPPONENT)
 
     def upper_bound(self, states):
         """SP: chase the opponent along the shortest path as if it stood still."""
-        d = DIST[states[:, 0], states[:, 1]]
-        g = self.discount ** d
-        return -(1.0 - g) / (1.0 - self.discount) + 10.0 * g
+        return _sp_bound(states, self._sp)
 
     def lower_bound(self, states):
         """TRIVIAL: -1 for ever (the base under MODE-MDP rollouts)."""
@@ -225,9 +232,12 @@ class Tag(POMDP):
         mode = int(np.bincount(ids, weights=weights).argmax())
         return int(self.best[mode // N_CELLS, mode % N_CELLS])
 
-    def rollout(self, states, randoms):
-        return _mode_mdp_rollout(states, np.ascontiguousarray(randoms.T), self.best, MOVE, OPPONENT,
-                                 self.discount, -1.0 / (1.0 - self.discount))
+    def rollout(self, states, streams, scenarios, depth, horizon):
+        if self._counts.shape[1] < len(states):
+            self._counts = np.zeros((2, len(states), N_CELLS * N_CELLS), np.int32)
+            self._relabel = np.full(len(states) * (N_CELLS + 1), -1, np.int64)
+        return _mode_mdp_rollout(states, streams, scenarios, depth, horizon, self.best, MOVE, OPPONENT,
+                                 self.discount, -1.0 / (1.0 - self.discount), self._counts, self._relabel)
 
     def observation_prob(self, states, action, obs):
         seen = np.where(states[:, 0] == states[:, 1], ON_OPPONENT, states[:, 0])
