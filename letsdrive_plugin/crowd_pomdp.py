@@ -394,7 +394,7 @@ def _rollouts(states, streams, scenarios, depth, horizon, first, joint, path, go
         disc, done = 1.0, False
         for t in range(horizon):
             a = first if t == 0 else smart_action(row, n_peds, joint, path, prm)
-            r, _, done = advance(row, a, streams[scenarios[i], depth + t], joint, path, goal, ped_dirs, n_peds, stop_id,
+            r, _, done = advance(row, a, streams[depth + t, scenarios[i]], joint, path, goal, ped_dirs, n_peds, stop_id,
                                  prm, porca_model, porca_cfg, ob_pt, ob_next, ob_prev, ob_dir, ob_convex, disc_off, disc_r,
                                  clearance, half, res)
             values[i] += disc * r
@@ -456,4 +456,4 @@ class CrowdDrivingPOMDP(POMDP):
 
     def rollout(self, states, streams, scenarios, depth, horizon):
         first = self.default_action(states, None)
-        return _rollouts(states, streams, scenarios, depth, horizon, first, *self._args()), first
+        return float(_rollouts(states, streams, scenarios, depth, horizon, first, *self._args()).sum()), first

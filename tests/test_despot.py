@@ -149,7 +149,7 @@ def test_tag_compiled_rollout_matches_the_generic_one():
         values = []
         for m in model_pair:
             s = Despot(m, DespotConfig(scenarios=120, trials=1))
-            s.streams, s.stats = np.random.default_rng(4).random((120, 91)), SearchStats()
+            s.streams, s.stats = np.random.default_rng(4).random((91, 120)), SearchStats()
             values.append(s._default_move(BeliefNode(parts, np.arange(120), 1.0, 0)))
         assert values[0][1] == values[1][1] and values[0][0] == pytest.approx(values[1][0], abs=1e-9)
 

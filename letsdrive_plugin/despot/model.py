@@ -45,12 +45,13 @@ class POMDP(ABC):
         return None
 
     def rollout(self, states: np.ndarray, streams: np.ndarray, scenarios: np.ndarray, depth: int,
-                horizon: int) -> tuple[np.ndarray, int] | None:
-        """Optional compiled form of the default-policy rollout: (k,) discounted values of each
-        particle (the closed-form bound added where the rollout stops) and the first action.
+                horizon: int) -> tuple[float, int] | None:
+        """Optional compiled form of the default-policy rollout: the sum over the k particles of
+        their discounted values (the closed-form bound added where a rollout stops) and the
+        first action.
         Particle i is scenario ``scenarios[i]``; its random number t steps on is
-        ``streams[scenarios[i], depth + t]`` (streams (K, D + 1), read in place rather than
-        copied); the rollout runs at most ``horizon`` steps.  It must behave as the solver's
+        ``streams[depth + t, scenarios[i]]`` (streams (D + 1, K), time-major, read in place
+        rather than copied); the rollout runs at most ``horizon`` steps.  It must behave as the solver's
         generic rollout, which is used when this returns None."""
         return None
 

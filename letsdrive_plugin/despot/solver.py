@@ -111,7 +111,7 @@ class Despot:
         if depth >= self.config.depth or steps == 0:
             return float(self.model.lower_bound(states)[0].sum() / k)
         action = self.model.default_action(states, np.full(len(states), 1.0 / k))
-        nxt, rewards, obs, terminal = self.model.step(states, action, self.streams[scenarios, depth])
+        nxt, rewards, obs, terminal = self.model.step(states, action, self.streams[depth, scenarios])
         value = float(rewards.sum() / k)
         for idx in _groups(obs, ~terminal):
             value += self.gamma * self._rollout(nxt[idx], scenarios[idx], depth + 1, steps - 1)
@@ -122,7 +122,7 @@ class Despot:
         horizon = min(cfg.max_policy_sim_len, cfg.depth - node.depth)
         compiled = self.model.rollout(node.states, self.streams, node.scenarios, node.depth, horizon)
         if compiled is not None:
-            return float(compiled[0].sum() / k), int(compiled[1])
+            return float(compiled[0]) / k, int(compiled[1])
         action = self.model.default_action(node.states, np.full(len(node.states), 1.0 / k))
         if action is None:
             values, action = self.model.lower_bound(node.states)
@@ -155,7 +155,7 @@ class Despot:
     def _expand(self, node: BeliefNode) -> None:
         k, lam = self.config.scenarios, self.config.pruning
         disc = self.gamma ** node.depth
-        randoms = self.streams[node.scenarios, node.depth]
+        randoms = self.streams[node.depth, node.scenarios]
         actions, new = [], []
         for a in range(self.model.n_actions):
             t0 = time.perf_counter()
@@ -241,7 +241,9 @@ class Despot:
         cfg = self.config
         wall0, cpu0 = time.perf_counter(), time.process_time()
         self.stats = SearchStats()
-        self.streams = rng.random((len(particles), cfg.depth + 1))
+        # Scenario k's number at depth d is streams[d, k]: time-major, so that a step of a node's
+        # scenarios reads one contiguous row.
+        self.streams = np.ascontiguousarray(rng.random((len(particles), cfg.depth + 1)).T)
         root = BeliefNode(np.asarray(particles), np.arange(len(particles)), len(particles) / cfg.scenarios, 0)
         self._init_bounds([root])
         depths = []

@@ -102,66 +102,81 @@ def _step(states, action, randoms, move, opponent):
     return nxt, rewards, obs, terminal
 
 
-@njit(cache=True)
-def _mode_mdp_rollout(states, streams, scenarios, depth, horizon, best, move, opponent, gamma, base, counts, relabel):
-    """MODE-MDP rollouts of a particle set, split by observation as the generic rollout does:
-    every group of particles with one history plays the MDP action of its most frequent state
-    (ties: the smallest state id, as ``bincount().argmax()``).
+def _joint_tables() -> tuple[np.ndarray, np.ndarray]:
+    """Tag over joint state ids ``robot * cells + opponent``: NEXT (states, 5 actions, 5
+    opponent outcomes) the next id (a Tag keeps the robot in place), SEEN (states,) the
+    observation there."""
+    r, o = np.divmod(np.arange(N_CELLS * N_CELLS), N_CELLS)
+    nxt = np.empty((N_CELLS * N_CELLS, 5, 5), np.int64)
+    for a in range(5):
+        nr = r if a == TAG else MOVE[r, a]
+        nxt[:, a, :] = nr[:, None] * N_CELLS + OPPONENT[r, o]
+    return nxt, np.where(r == o, ON_OPPONENT, r)
 
-    ``counts`` (2, >= k, states) int32 is zeroed scratch: this step's (group, state) counts in
-    one half, the next step's filled in the other while the particles move, and each entry
-    cleared once read, so a step is two passes over the live particles whatever the number of
-    groups.  ``relabel`` (>= k (cells + 1),) int64 maps (group, observation) to the next step's
-    group; it is all -1 between steps and calls."""
+
+NEXT, SEEN = _joint_tables()
+
+
+@njit(cache=True, inline="always")
+def _count(table, keys, g, sid):
+    """One more particle of group ``g`` in state ``sid``; ``keys[g]`` keeps the group's mode as
+    count * 1024 + (1023 - sid), so that max() prefers the larger count, then the smaller id."""
+    c = table[g, sid] + 1
+    table[g, sid] = c
+    keys[g] = max(keys[g], c * 1024 + (1023 - sid))
+
+
+@njit(cache=True)
+def _mode_mdp_rollout(states, streams, scenarios, depth, horizon, policy, nxt, seen, gamma, base, counts, relabel):
+    """Total value of MODE-MDP rollouts of a particle set, split by observation as the generic
+    rollout does: every group of particles with one history plays the MDP action
+    (``policy[state id]``) of its most frequent state (ties: the smallest id, as
+    ``bincount().argmax()``).
+
+    One pass over the live particles per step: each particle clears its entry in this step's
+    (group, state) count table, moves, and is counted in the next step's table, whose group
+    modes are kept on the way (:func:`_count`).  ``counts`` (2, >= k, states) int32 is zeroed
+    scratch and ``relabel`` (>= k (cells + 1),) int64, mapping (group, observation) to the next
+    step's group, is all -1; both are left so."""
     k = states.shape[0]
-    n_states = N_CELLS * N_CELLS
-    r, o = states[:, 0].copy(), states[:, 1].copy()
+    sid = states[:, 0] * N_CELLS + states[:, 1]
     group = np.zeros(k, np.int64)
-    value = np.zeros(k)
     live = np.arange(k)
-    best_count = np.zeros(k, np.int64)
-    best_id = np.zeros(k, np.int64)
+    keys = np.zeros((2, k), np.int64)
     action = np.zeros(k, np.int64)
     used = np.empty(k, np.int64)
     for i in range(k):
-        counts[0, 0, r[i] * N_CELLS + o[i]] += 1
-    m, n_groups, cur, first, disc = k, 1, 0, NORTH, 1.0
+        _count(counts[0], keys[0], 0, sid[i])
+    m, n_groups, cur, first, disc, total = k, 1, 0, NORTH, 1.0, 0.0
     for t in range(horizon):
         if m == 0:
             break
-        table, nxt_table = counts[cur], counts[1 - cur]
-        best_count[:n_groups] = 0
-        best_id[:n_groups] = n_states
-        for q in range(m):
-            i = live[q]
-            g, sid = group[i], r[i] * N_CELLS + o[i]
-            c = table[g, sid]
-            if c > best_count[g] or (c == best_count[g] and sid < best_id[g]):
-                best_count[g], best_id[g] = c, sid
+        table, nxt_table, nxt_keys = counts[cur], counts[1 - cur], keys[1 - cur]
         for g in range(n_groups):
-            action[g] = best[best_id[g] // N_CELLS, best_id[g] % N_CELLS]
+            action[g] = policy[1023 - keys[cur, g] % 1024]
         if t == 0:
             first = action[0]
         m_next, n_next = 0, 0
+        row = streams[depth + t]
         for q in range(m):
             i = live[q]
-            g = group[i]
-            table[g, r[i] * N_CELLS + o[i]] = 0
+            g, s = group[i], sid[i]
+            table[g, s] = 0
             a = action[g]
-            if a == TAG and r[i] == o[i]:
-                value[i] += disc * 10.0
+            if a == TAG and seen[s] == ON_OPPONENT:
+                total += disc * 10.0
                 continue
-            value[i] += disc * (-10.0 if a == TAG else -1.0)
-            nr = r[i] if a == TAG else move[r[i], a]
-            o[i] = opponent[r[i], o[i], min(int(streams[scenarios[i], depth + t] * 5.0), 4)]
-            r[i] = nr
-            code = g * (N_CELLS + 1) + (ON_OPPONENT if nr == o[i] else nr)
+            total += disc * (-10.0 if a == TAG else -1.0)
+            s = nxt[s, a, min(int(row[scenarios[i]] * 5.0), 4)]
+            sid[i] = s
+            code = g * (N_CELLS + 1) + seen[s]
             if relabel[code] < 0:
                 relabel[code] = n_next
                 used[n_next] = code
+                nxt_keys[n_next] = 0
                 n_next += 1
             group[i] = relabel[code]
-            nxt_table[group[i], nr * N_CELLS + o[i]] += 1
+            _count(nxt_table, nxt_keys, group[i], s)
             live[m_next] = i
             m_next += 1
         for j in range(n_next):
@@ -170,9 +185,9 @@ def _mode_mdp_rollout(states, streams, scenarios, depth, horizon, best, move, op
         disc *= gamma
     for q in range(m):  # still going at the horizon: the base bound, and leave the scratch clean
         i = live[q]
-        value[i] += disc * base
-        counts[cur, group[i], r[i] * N_CELLS + o[i]] = 0
-    return value, first
+        total += disc * base
+        counts[cur, group[i], sid[i]] = 0
+    return total, first
 
 
 @njit(cache=True)
@@ -210,6 +225,7 @@ class Tag(POMDP):
         self.discount = discount
         self.q = _mdp_q(discount)
         self.best = self.q.argmax(-1)
+        self._policy = self.best.ravel()  # by joint state id
         self._counts = np.zeros((2, 0, N_CELLS * N_CELLS), np.int32)  # the rollout's scratch tables
         self._relabel = np.zeros(0, np.int64)
         g = discount ** DIST
@@ -236,7 +252,7 @@ class Tag(POMDP):
         if self._counts.shape[1] < len(states):
             self._counts = np.zeros((2, len(states), N_CELLS * N_CELLS), np.int32)
             self._relabel = np.full(len(states) * (N_CELLS + 1), -1, np.int64)
-        return _mode_mdp_rollout(states, streams, scenarios, depth, horizon, self.best, MOVE, OPPONENT,
+        return _mode_mdp_rollout(states, streams, scenarios, depth, horizon, self._policy, NEXT, SEEN,
                                  self.discount, -1.0 / (1.0 - self.discount), self._counts, self._relabel)
 
     def observation_prob(self, states, action, obs):
