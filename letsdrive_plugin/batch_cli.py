@@ -40,6 +40,8 @@ def trial_budgets(spec: str | None, planners: list[str]) -> dict[str, dict]:
                 out[name.strip()] = {"trials": int(value)}
     except ValueError:
         raise UserError(f"--trials {spec!r}: use a number or NAME=N,NAME=N") from None
+    if not out:
+        raise UserError(f"--trials applies to the search planners ({', '.join(SEARCH_PLANNERS)}), none of which runs here")
     if any(c["trials"] < 1 for c in out.values()):
         raise UserError("--trials must be >= 1")
     return out

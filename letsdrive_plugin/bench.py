@@ -191,10 +191,11 @@ def bench_raster(repeats: int = 5, batch: int = 64, map_name: str = "cross-10") 
     cars, peds = np.stack([f.car for f in frames]), np.stack([f.ped_pos for f in frames])
     raster = HistoryRaster(sc)
     intended = IntendedPath(sc, raster.vehicle, sc.ego_goals[drive.goal_arm])
-    inputs = []
+    inputs, along = [], []  # along: (path, index) of each decision, for the batch
     for k in range(len(frames)):
         intended.update(cars[k])
         inputs.append((*history_window(cars, peds, k, raster.layout.frames), intended.remaining().copy()))
+        along.append((intended.path, intended.index))
     out = raster.image(*inputs[0])  # compile
     single = []
     for _ in range(repeats):
@@ -202,9 +203,10 @@ def bench_raster(repeats: int = 5, batch: int = 64, map_name: str = "cross-10") 
         for c, p, path in inputs:
             raster.image(c, p, path, out=out)
         single.append((time.perf_counter() - t0) / len(inputs))
-    c_b = np.stack([inputs[k % len(inputs)][0] for k in range(batch)])
-    p_b = np.stack([inputs[k % len(inputs)][1] for k in range(batch)])
-    path, starts = intended.path[:, :2], np.zeros(batch, np.int64)
+    same = [k for k in range(len(inputs)) if along[k][0] is intended.path]  # decisions on the final path
+    pick = [same[k % len(same)] for k in range(batch)]
+    c_b, p_b = np.stack([inputs[k][0] for k in pick]), np.stack([inputs[k][1] for k in pick])
+    path, starts = intended.path[:, :2], np.array([along[k][1] for k in pick], np.int64)
     raster.images(c_b, p_b, path, starts)
     batched = []
     for _ in range(repeats):
