@@ -55,7 +55,9 @@ def test_bounds_bracket_the_value_and_the_gap_shrinks():
     assert r.stats.root_lower - 0.5 <= v <= r.stats.root_upper + 0.5  # sampling error of 2000 scenarios
 
 
-@pytest.mark.parametrize("p_left, best", [(0.5, LISTEN), (0.97, OPEN_RIGHT), (0.03, OPEN_LEFT)])
+# At 0.97 one more listen is worth 7.22 against 6.70 for opening (exact values from
+# tiger_value); a trial that ends on a terminal action must still update its node to see it.
+@pytest.mark.parametrize("p_left, best", [(0.5, LISTEN), (0.97, LISTEN), (0.99, OPEN_RIGHT), (0.01, OPEN_LEFT)])
 def test_tiger_optimal_action(p_left, best):
     assert search(Tiger(), tiger_particles(p_left, 500), trials=200).action == best
 
@@ -150,7 +152,8 @@ def test_tag_compiled_rollout_matches_the_generic_one():
         for m in model_pair:
             s = Despot(m, DespotConfig(scenarios=120, trials=1))
             s.streams, s.stats = np.random.default_rng(4).random((91, 120)), SearchStats()
-            values.append(s._default_move(BeliefNode(parts, np.arange(120), 1.0, 0)))
+            v, a = s._default_moves([BeliefNode(parts, np.arange(120), 1.0, 0)], parts, np.zeros(1, np.int64))
+            values.append((v[0], a[0]))
         assert values[0][1] == values[1][1] and values[0][0] == pytest.approx(values[1][0], abs=1e-9)
 
 
@@ -158,6 +161,14 @@ def test_pruning_keeps_bounds_consistent_on_tag():
     m = Tag()
     belief = ParticleBelief(m, m.initial_particles(), np.random.default_rng(0))
     r = search(m, belief.sample(100, np.random.default_rng(1)), trials=50, pruning=0.01)
+    collapsed = 0
     for b in all_nodes(r.root):
-        assert b.lower <= b.upper + 1e-9
-    assert r.stats.trials >= 1 and 0 <= r.action < 5
+        # Pruning collapses upper bounds to the default move, so lower <= upper need not hold
+        # there; but a lower bound is always a plan's value: at least the default move's and
+        # never above the true (SP) bound of the node's scenarios.
+        sp = m.discount ** b.depth * m.upper_bound(b.states).sum() / 100
+        assert b.default_value - 1e-9 <= b.lower <= sp + 1e-9
+        collapsed += b.children is not None and b.upper == b.default_value
+        if b.children:  # a collapsed node keeps the lower bound its actions proved
+            assert b.lower == pytest.approx(max([b.default_value] + [q.lower for q in b.children]))
+    assert collapsed > 0 and r.stats.trials >= 1 and 0 <= r.action < 5

@@ -117,32 +117,42 @@ class Despot:
             value += self.gamma * self._rollout(nxt[idx], scenarios[idx], depth + 1, steps - 1)
         return value
 
-    def _default_move(self, node: BeliefNode) -> tuple[float, int]:
+    def _default_moves(self, nodes: list[BeliefNode], states: np.ndarray, starts: np.ndarray
+                       ) -> tuple[np.ndarray, np.ndarray]:
+        """(n,) weighted values (undiscounted to the nodes) and (n,) actions of the default
+        policy at each node.  ``states`` holds the nodes' particles one after the other, node
+        i's from ``starts[i]``: a closed-form bound is evaluated for all of them in one call."""
         k, cfg = self.config.scenarios, self.config
-        horizon = min(cfg.max_policy_sim_len, cfg.depth - node.depth)
-        compiled = self.model.rollout(node.states, self.streams, node.scenarios, node.depth, horizon)
-        if compiled is not None:
-            return float(compiled[0]) / k, int(compiled[1])
-        action = self.model.default_action(node.states, np.full(len(node.states), 1.0 / k))
-        if action is None:
-            values, action = self.model.lower_bound(node.states)
-            return float(values.sum() / k), int(action)
-        return self._rollout(node.states, node.scenarios, node.depth, self.config.max_policy_sim_len), int(action)
+        if type(self.model).default_action is POMDP.default_action:  # no rollout policy
+            values, action = self.model.lower_bound(states)
+            return np.add.reduceat(values, starts) / k, np.full(len(nodes), int(action))
+        out_v, out_a = np.empty(len(nodes)), np.empty(len(nodes), np.int64)
+        for i, node in enumerate(nodes):
+            horizon = min(cfg.max_policy_sim_len, cfg.depth - node.depth)
+            compiled = self.model.rollout(node.states, self.streams, node.scenarios, node.depth, horizon)
+            if compiled is None:
+                action = self.model.default_action(node.states, np.full(len(node.states), 1.0 / k))
+                compiled = self._rollout(node.states, node.scenarios, node.depth, cfg.max_policy_sim_len) * k, action
+            out_v[i], out_a[i] = compiled[0] / k, compiled[1]
+        return out_v, out_a
 
-    def _init_bounds(self, nodes: list[BeliefNode]) -> None:
+    def _init_bounds(self, nodes: list[BeliefNode], states: np.ndarray, starts: np.ndarray) -> None:
+        """Bounds of new nodes; ``states`` and ``starts`` as in :meth:`_default_moves`."""
         t0 = time.perf_counter()
         cfg, k, lam = self.config, self.config.scenarios, self.config.pruning
-        guided = self.guidance.value(nodes) if self.guidance is not None and nodes else None
-        priors = self.guidance.prior(nodes) if self.guidance is not None and nodes else None
+        guided = self.guidance.value(nodes) if self.guidance is not None else None
+        priors = self.guidance.prior(nodes) if self.guidance is not None else None
+        if guided is not None:
+            values = np.asarray(guided[0], float) * np.array([node.weight for node in nodes])
+            actions = np.asarray(guided[1])
+        else:
+            values, actions = self._default_moves(nodes, states, starts)
+        uppers = np.add.reduceat(self.model.upper_bound(states), starts) / k
         for i, node in enumerate(nodes):
             disc = self.gamma ** node.depth
-            if guided is not None:
-                value, action = float(guided[0][i]) * node.weight, int(guided[1][i])
-            else:
-                value, action = self._default_move(node)
-            node.default_value, node.default_action = disc * value, action
+            node.default_value, node.default_action = disc * float(values[i]), int(actions[i])
             node.lower = node.default_value
-            node.utility_upper = disc * float(self.model.upper_bound(node.states).sum() / k)
+            node.utility_upper = disc * float(uppers[i])
             node.upper = node.utility_upper - lam
             if node.upper < node.lower or node.depth >= cfg.depth - 1:
                 node.upper = node.utility_upper = node.lower
@@ -153,21 +163,27 @@ class Despot:
 
     # ---- tree operations ------------------------------------------------------------------
     def _expand(self, node: BeliefNode) -> None:
-        k, lam = self.config.scenarios, self.config.pruning
+        k, lam, n = self.config.scenarios, self.config.pruning, len(node.states)
         disc = self.gamma ** node.depth
         randoms = self.streams[node.depth, node.scenarios]
-        actions, new = [], []
-        for a in range(self.model.n_actions):
-            t0 = time.perf_counter()
-            nxt, rewards, obs, terminal = self.model.step(node.states, a, randoms)
-            self.stats.time_model += time.perf_counter() - t0
-            q = ActionNode(node, a, disc * float(rewards.sum() / k) - lam)
-            for idx in _groups(obs, ~terminal):
-                child = BeliefNode(nxt[idx], node.scenarios[idx], len(idx) / k, node.depth + 1, q, int(obs[idx[0]]))
-                q.children[child.obs] = child
+        t0 = time.perf_counter()
+        steps = [self.model.step(node.states, a, randoms) for a in range(self.model.n_actions)]
+        self.stats.time_model += time.perf_counter() - t0
+        rewards = np.stack([r for _, r, _, _ in steps]).sum(1) / k
+        actions = [ActionNode(node, a, disc * r - lam) for a, r in enumerate(rewards.tolist())]
+        obs = np.stack([o for _, _, o, _ in steps])
+        order, cuts, group_action = _group_by_action(obs, ~np.stack([t for _, _, _, t in steps]))
+        if len(order):
+            states = np.concatenate([nxt for nxt, _, _, _ in steps])[order]
+            scenarios = node.scenarios[order % n]
+            bounds = cuts.tolist()  # Python ints: the nodes' weights stay Python floats
+            new = []
+            for lo, hi, a, o in zip(bounds, bounds[1:], group_action.tolist(), obs.ravel()[order[cuts[:-1]]].tolist()):
+                q = actions[a]
+                child = BeliefNode(states[lo:hi], scenarios[lo:hi], (hi - lo) / k, node.depth + 1, q, o)
+                q.children[o] = child
                 new.append(child)
-            actions.append(q)
-        self._init_bounds(new)
+            self._init_bounds(new, states, cuts[:-1])
         for q in actions:
             q.lower, q.upper, q.utility_upper = -math.inf, math.inf, math.inf
             update_action(q, lam)
@@ -245,7 +261,7 @@ class Despot:
         # scenarios reads one contiguous row.
         self.streams = np.ascontiguousarray(rng.random((len(particles), cfg.depth + 1)).T)
         root = BeliefNode(np.asarray(particles), np.arange(len(particles)), len(particles) / cfg.scenarios, 0)
-        self._init_bounds([root])
+        self._init_bounds([root], root.states, np.zeros(1, np.int64))
         depths = []
         trials_cpu0, trials_wall0 = time.process_time(), time.perf_counter()
         next_check = 0.0  # wall seconds before which the CPU budget cannot be used up
@@ -285,6 +301,28 @@ def _groups(obs: np.ndarray, keep: np.ndarray) -> list[np.ndarray]:
     """Indices of the kept particles, grouped by observation (in increasing observation order)."""
     order, cuts = _group_order(obs, keep)
     return [order[cuts[j]:cuts[j + 1]] for j in range(len(cuts) - 1)]
+
+
+@njit(cache=True)
+def _group_by_action(obs, keep):
+    """Children of an expansion.  obs, keep: (A, n), the observation and survival of each
+    particle under each action.  Returns ``order``, flat indices ``a * n + i`` of the kept
+    particles grouped by action, then stably by observation; the group boundaries ``cuts``
+    in that order; and each group's action."""
+    n_actions, n = obs.shape
+    order = np.empty(n_actions * n, np.int64)
+    cuts = np.empty(n_actions * n + 1, np.int64)
+    group_action = np.empty(n_actions * n, np.int64)
+    m = g = 0
+    for a in range(n_actions):
+        sub, sub_cuts = _group_order(obs[a], keep[a])
+        for j in range(len(sub_cuts) - 1):
+            cuts[g], group_action[g] = m + sub_cuts[j], a
+            g += 1
+        order[m:m + len(sub)] = a * n + sub
+        m += len(sub)
+    cuts[g] = m
+    return order[:m], cuts[:g + 1], group_action[:g]
 
 
 @njit(cache=True)

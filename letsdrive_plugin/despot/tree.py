@@ -95,7 +95,10 @@ def update_belief(b: BeliefNode) -> None:
 
 
 def backup(b: BeliefNode, lam: float) -> None:
-    """Update every ancestor of ``b`` up to the root."""
+    """Update ``b`` and every ancestor up to the root.  ``b`` itself first, as the authors'
+    ``Backup`` does: a node just collapsed by blocker pruning takes back the lower bound its
+    actions have already proved, so pruning stops exploration without forgetting a better plan."""
+    update_belief(b)
     while b.parent is not None:
         q = b.parent
         update_action(q, lam)

@@ -118,20 +118,33 @@ NEXT, SEEN = _joint_tables()
 
 
 @njit(cache=True, inline="always")
-def _count(table, keys, g, sid):
-    """One more particle of group ``g`` in state ``sid``; ``keys[g]`` keeps the group's mode as
-    count * 1024 + (1023 - sid), so that max() prefers the larger count, then the smaller id."""
+def _count(table, best, mode, g, sid):
+    """One more particle of group ``g`` in state ``sid``.  The group's mode is the first state,
+    in particle order, to reach the largest count, as the authors' ``ModeStatePolicy`` picks it."""
     c = table[g, sid] + 1
     table[g, sid] = c
-    keys[g] = max(keys[g], c * 1024 + (1023 - sid))
+    if c > best[g]:
+        best[g] = c
+        mode[g] = sid
+
+
+@njit(cache=True)
+def _mode_of(ids, weights, n_states):
+    """The first state, in particle order, whose accumulated weight reaches the maximum."""
+    acc = np.zeros(n_states)
+    best, mode = 0.0, -1
+    for i in range(len(ids)):
+        acc[ids[i]] += weights[i]
+        if acc[ids[i]] > best:
+            best, mode = acc[ids[i]], ids[i]
+    return mode
 
 
 @njit(cache=True)
 def _mode_mdp_rollout(states, streams, scenarios, depth, horizon, policy, nxt, seen, gamma, base, counts, relabel):
     """Total value of MODE-MDP rollouts of a particle set, split by observation as the generic
     rollout does: every group of particles with one history plays the MDP action
-    (``policy[state id]``) of its most frequent state (ties: the smallest id, as
-    ``bincount().argmax()``).
+    (``policy[state id]``) of its most frequent state (:func:`_count` breaks ties).
 
     One pass over the live particles per step: each particle clears its entry in this step's
     (group, state) count table, moves, and is counted in the next step's table, whose group
@@ -142,18 +155,19 @@ def _mode_mdp_rollout(states, streams, scenarios, depth, horizon, policy, nxt, s
     sid = states[:, 0] * N_CELLS + states[:, 1]
     group = np.zeros(k, np.int64)
     live = np.arange(k)
-    keys = np.zeros((2, k), np.int64)
+    best = np.zeros((2, k), np.int32)
+    mode = np.zeros((2, k), np.int64)
     action = np.zeros(k, np.int64)
     used = np.empty(k, np.int64)
     for i in range(k):
-        _count(counts[0], keys[0], 0, sid[i])
+        _count(counts[0], best[0], mode[0], 0, sid[i])
     m, n_groups, cur, first, disc, total = k, 1, 0, NORTH, 1.0, 0.0
     for t in range(horizon):
         if m == 0:
             break
-        table, nxt_table, nxt_keys = counts[cur], counts[1 - cur], keys[1 - cur]
+        table, nxt_table, nxt_best, nxt_mode = counts[cur], counts[1 - cur], best[1 - cur], mode[1 - cur]
         for g in range(n_groups):
-            action[g] = policy[1023 - keys[cur, g] % 1024]
+            action[g] = policy[mode[cur, g]]
         if t == 0:
             first = action[0]
         m_next, n_next = 0, 0
@@ -173,10 +187,10 @@ def _mode_mdp_rollout(states, streams, scenarios, depth, horizon, policy, nxt, s
             if relabel[code] < 0:
                 relabel[code] = n_next
                 used[n_next] = code
-                nxt_keys[n_next] = 0
+                nxt_best[n_next] = 0
                 n_next += 1
             group[i] = relabel[code]
-            _count(nxt_table, nxt_keys, group[i], s)
+            _count(nxt_table, nxt_best, nxt_mode, group[i], s)
             live[m_next] = i
             m_next += 1
         for j in range(n_next):
@@ -244,9 +258,8 @@ class Tag(POMDP):
 
     def default_action(self, states, weights):
         """MODE-MDP: the MDP action of the most probable state of the particle set."""
-        ids = states[:, 0] * N_CELLS + states[:, 1]
-        mode = int(np.bincount(ids, weights=weights).argmax())
-        return int(self.best[mode // N_CELLS, mode % N_CELLS])
+        mode = _mode_of(states[:, 0] * N_CELLS + states[:, 1], np.asarray(weights, float), N_CELLS * N_CELLS)
+        return int(self._policy[mode])
 
     def rollout(self, states, streams, scenarios, depth, horizon):
         if self._counts.shape[1] < len(states):
