@@ -117,17 +117,6 @@ def _joint_tables() -> tuple[np.ndarray, np.ndarray]:
 NEXT, SEEN = _joint_tables()
 
 
-@njit(cache=True, inline="always")
-def _count(table, best, mode, g, sid):
-    """One more particle of group ``g`` in state ``sid``.  The group's mode is the first state,
-    in particle order, to reach the largest count, as the authors' ``ModeStatePolicy`` picks it."""
-    c = table[g, sid] + 1
-    table[g, sid] = c
-    if c > best[g]:
-        best[g] = c
-        mode[g] = sid
-
-
 @njit(cache=True)
 def _mode_of(ids, weights, n_states):
     """The first state, in particle order, whose accumulated weight reaches the maximum."""
@@ -144,30 +133,35 @@ def _mode_of(ids, weights, n_states):
 def _mode_mdp_rollout(states, streams, scenarios, depth, horizon, policy, nxt, seen, gamma, base, counts, relabel):
     """Total value of MODE-MDP rollouts of a particle set, split by observation as the generic
     rollout does: every group of particles with one history plays the MDP action
-    (``policy[state id]``) of its most frequent state (:func:`_count` breaks ties).
+    (``policy[state id]``) of its mode, the first state in particle order to reach the largest
+    count (as the authors' ``ModeStatePolicy``).
 
     One pass over the live particles per step: each particle clears its entry in this step's
     (group, state) count table, moves, and is counted in the next step's table, whose group
-    modes are kept on the way (:func:`_count`).  ``counts`` (2, >= k, states) int32 is zeroed
-    scratch and ``relabel`` (>= k (cells + 1),) int64, mapping (group, observation) to the next
-    step's group, is all -1; both are left so."""
+    modes are kept on the way.  ``counts`` (2, >= k, states) int32 is zeroed scratch and
+    ``relabel`` (>= k (cells + 1),) int64, mapping (group, observation) to the next step's
+    group, is all -1; both are left so."""
     k = states.shape[0]
     sid = states[:, 0] * N_CELLS + states[:, 1]
     group = np.zeros(k, np.int64)
     live = np.arange(k)
-    best = np.zeros((2, k), np.int32)
-    mode = np.zeros((2, k), np.int64)
     action = np.zeros(k, np.int64)
     used = np.empty(k, np.int64)
+    # This step's and the next step's (group, state) counts, group modes and their counts.
+    table, nxt_table = counts[0], counts[1]
+    mode, nxt_mode = np.zeros(k, np.int64), np.zeros(k, np.int64)
+    top, nxt_top = np.zeros(k, np.int64), np.zeros(k, np.int64)
     for i in range(k):
-        _count(counts[0], best[0], mode[0], 0, sid[i])
-    m, n_groups, cur, first, disc, total = k, 1, 0, NORTH, 1.0, 0.0
+        c = table[0, sid[i]] + 1
+        table[0, sid[i]] = c
+        if c > top[0]:
+            top[0], mode[0] = c, sid[i]
+    m, n_groups, first, disc, total = k, 1, NORTH, 1.0, 0.0
     for t in range(horizon):
         if m == 0:
             break
-        table, nxt_table, nxt_best, nxt_mode = counts[cur], counts[1 - cur], best[1 - cur], mode[1 - cur]
         for g in range(n_groups):
-            action[g] = policy[mode[cur, g]]
+            action[g] = policy[mode[g]]
         if t == 0:
             first = action[0]
         m_next, n_next = 0, 0
@@ -177,30 +171,38 @@ def _mode_mdp_rollout(states, streams, scenarios, depth, horizon, policy, nxt, s
             g, s = group[i], sid[i]
             table[g, s] = 0
             a = action[g]
-            if a == TAG and seen[s] == ON_OPPONENT:
-                total += disc * 10.0
-                continue
-            total += disc * (-10.0 if a == TAG else -1.0)
+            if a == TAG:
+                if seen[s] == ON_OPPONENT:
+                    total += disc * 10.0
+                    continue
+                total -= disc * 10.0
+            else:
+                total -= disc
             s = nxt[s, a, min(int(row[scenarios[i]] * 5.0), 4)]
             sid[i] = s
             code = g * (N_CELLS + 1) + seen[s]
-            if relabel[code] < 0:
-                relabel[code] = n_next
+            h = relabel[code]
+            if h < 0:
+                h = relabel[code] = n_next
                 used[n_next] = code
-                nxt_best[n_next] = 0
+                nxt_top[h] = 0
                 n_next += 1
-            group[i] = relabel[code]
-            _count(nxt_table, nxt_best, nxt_mode, group[i], s)
+            group[i] = h
+            c = nxt_table[h, s] + 1
+            nxt_table[h, s] = c
+            if c > nxt_top[h]:
+                nxt_top[h], nxt_mode[h] = c, s
             live[m_next] = i
             m_next += 1
         for j in range(n_next):
             relabel[used[j]] = -1
-        m, n_groups, cur = m_next, max(n_next, 1), 1 - cur
+        m, n_groups = m_next, max(n_next, 1)
+        table, nxt_table, mode, nxt_mode, top, nxt_top = nxt_table, table, nxt_mode, mode, nxt_top, top
         disc *= gamma
     for q in range(m):  # still going at the horizon: the base bound, and leave the scratch clean
         i = live[q]
         total += disc * base
-        counts[cur, group[i], sid[i]] = 0
+        table[group[i], sid[i]] = 0
     return total, first
 
 
