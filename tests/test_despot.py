@@ -4,7 +4,7 @@ import pytest
 from letsdrive_plugin.despot import Despot, DespotConfig, ParticleBelief
 from letsdrive_plugin.despot.problems import RockSample, Tag, Tiger
 from letsdrive_plugin.despot.problems.tiger import LISTEN, OPEN_LEFT, OPEN_RIGHT
-from letsdrive_plugin.despot.solver import SearchStats
+from letsdrive_plugin.despot.solver import SearchStats, _group_order
 from letsdrive_plugin.despot.tree import BeliefNode
 
 
@@ -172,3 +172,14 @@ def test_pruning_keeps_bounds_consistent_on_tag():
         if b.children:  # a collapsed node keeps the lower bound its actions proved
             assert b.lower == pytest.approx(max([b.default_value] + [q.lower for q in b.children]))
     assert collapsed > 0 and r.stats.trials >= 1 and 0 <= r.action < 5
+
+
+@pytest.mark.parametrize("distinct", [3, 40])  # bucketed, and past the bucket limit (sorted)
+def test_observation_groups_are_stable_and_sorted(distinct):
+    rng = np.random.default_rng(distinct)
+    obs = rng.integers(0, distinct, 300) * 7919
+    keep = rng.random(300) < 0.8
+    order, cuts = _group_order(obs, keep)
+    idx = np.flatnonzero(keep)
+    assert np.array_equal(order, idx[np.argsort(obs[idx], kind="stable")])
+    assert np.array_equal(cuts, np.r_[0, np.flatnonzero(np.diff(obs[order])) + 1, len(order)])

@@ -30,6 +30,14 @@ class POMDP(ABC):
         observations (K,) int64 and terminal flags (K,) bool.
         """
 
+    def step_all(self, states: np.ndarray, randoms: np.ndarray
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Every action's :meth:`step` of the same particles, as one expansion needs them:
+        next states (A, K, D), rewards (A, K), observations (A, K), terminal flags (A, K).
+        Override with one compiled call where a model's steps are cheap."""
+        steps = [self.step(states, a, randoms) for a in range(self.n_actions)]
+        return tuple(np.stack(part) for part in zip(*steps))
+
     @abstractmethod
     def upper_bound(self, states: np.ndarray) -> np.ndarray:
         """(K,) upper bounds on each particle's optimal value (undiscounted from now)."""
@@ -59,4 +67,3 @@ class POMDP(ABC):
         """(K,) likelihood of ``obs`` after ``action`` led to ``states``; needed only by
         :class:`~letsdrive_plugin.despot.belief.ParticleBelief` between searches."""
         raise NotImplementedError(f"{type(self).__name__} has no observation_prob for a particle filter")
-

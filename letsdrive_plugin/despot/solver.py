@@ -167,14 +167,12 @@ class Despot:
         disc = self.gamma ** node.depth
         randoms = self.streams[node.depth, node.scenarios]
         t0 = time.perf_counter()
-        steps = [self.model.step(node.states, a, randoms) for a in range(self.model.n_actions)]
+        nxt, rewards, obs, terminal = self.model.step_all(node.states, randoms)
         self.stats.time_model += time.perf_counter() - t0
-        rewards = np.stack([r for _, r, _, _ in steps]).sum(1) / k
-        actions = [ActionNode(node, a, disc * r - lam) for a, r in enumerate(rewards.tolist())]
-        obs = np.stack([o for _, _, o, _ in steps])
-        order, cuts, group_action = _group_by_action(obs, ~np.stack([t for _, _, _, t in steps]))
+        actions = [ActionNode(node, a, disc * r - lam) for a, r in enumerate((rewards.sum(1) / k).tolist())]
+        order, cuts, group_action = _group_by_action(obs, ~terminal)
         if len(order):
-            states = np.concatenate([nxt for nxt, _, _, _ in steps])[order]
+            states = nxt.reshape(-1, nxt.shape[-1])[order]
             scenarios = node.scenarios[order % n]
             bounds = cuts.tolist()  # Python ints: the nodes' weights stay Python floats
             new = []
@@ -325,9 +323,46 @@ def _group_by_action(obs, keep):
     return order[:m], cuts[:g + 1], group_action[:g]
 
 
+_FEW = 16  # up to this many distinct observations are bucketed without a sort
+
+
 @njit(cache=True)
 def _group_order(obs, keep):
-    """The kept indices sorted stably by observation, and the group boundaries in that order."""
+    """The kept indices sorted stably by observation, and the group boundaries in that order.
+    A node's scenarios mostly produce a handful of observations: those are bucketed in one
+    pass; more distinct values fall back to a stable sort."""
+    values = np.empty(_FEW, obs.dtype)
+    sizes = np.zeros(_FEW, np.int64)
+    bucket = np.empty(len(obs), np.int64)
+    d = 0
+    for i in range(len(obs)):
+        if keep[i]:
+            j = 0
+            while j < d and values[j] != obs[i]:
+                j += 1
+            if j == d:
+                if d == _FEW:
+                    return _sorted_groups(obs, keep)
+                values[d] = obs[i]
+                d += 1
+            bucket[i] = j
+            sizes[j] += 1
+    rank = np.argsort(values[:d])
+    cuts = np.zeros(d + 1, np.int64)
+    start = np.empty(d, np.int64)
+    for r in range(d):
+        start[rank[r]] = cuts[r]
+        cuts[r + 1] = cuts[r] + sizes[rank[r]]
+    order = np.empty(cuts[d], np.int64)
+    for i in range(len(obs)):
+        if keep[i]:
+            order[start[bucket[i]]] = i
+            start[bucket[i]] += 1
+    return order, cuts
+
+
+@njit(cache=True)
+def _sorted_groups(obs, keep):
     idx = np.flatnonzero(keep)
     order = idx[np.argsort(obs[idx], kind="mergesort")]
     cuts = [0]

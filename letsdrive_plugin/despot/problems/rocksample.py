@@ -20,50 +20,55 @@ LAYOUTS = {
 
 
 @njit(cache=True)
-def _step(states, action, randoms, n, rocks, rock_at):
+def _step(states, actions, randoms, n, rocks, rock_at):
+    """Every particle under each of ``actions``: next states (A, K, 3), rewards, observations
+    and terminal flags (A, K)."""
     k = states.shape[0]
-    nxt = states.copy()
-    rewards = np.zeros(k)
-    obs = np.full(k, NONE, np.int64)
-    terminal = np.zeros(k, np.bool_)
-    for i in range(k):
-        x, y, mask = states[i, 0], states[i, 1], states[i, 2]
-        if action == EAST:
-            if x == n - 1:
-                rewards[i] = 10.0
-                terminal[i] = True
+    nxt = np.empty((len(actions), k, states.shape[1]), states.dtype)
+    rewards = np.zeros((len(actions), k))
+    obs = np.full((len(actions), k), NONE, np.int64)
+    terminal = np.zeros((len(actions), k), np.bool_)
+    for j in range(len(actions)):
+        action = actions[j]
+        nxt[j] = states
+        for i in range(k):
+            x, y, mask = states[i, 0], states[i, 1], states[i, 2]
+            if action == EAST:
+                if x == n - 1:
+                    rewards[j, i] = 10.0
+                    terminal[j, i] = True
+                else:
+                    nxt[j, i, 0] = x + 1
+            elif action == NORTH:
+                if y == n - 1:
+                    rewards[j, i] = -100.0
+                else:
+                    nxt[j, i, 1] = y + 1
+            elif action == SOUTH:
+                if y == 0:
+                    rewards[j, i] = -100.0
+                else:
+                    nxt[j, i, 1] = y - 1
+            elif action == WEST:
+                if x == 0:
+                    rewards[j, i] = -100.0
+                else:
+                    nxt[j, i, 0] = x - 1
+            elif action == SAMPLE:
+                r = rock_at[x, y]
+                if r < 0:
+                    rewards[j, i] = -100.0
+                elif (mask >> r) & 1:
+                    rewards[j, i] = 10.0
+                    nxt[j, i, 2] = mask & ~(1 << r)
+                else:
+                    rewards[j, i] = -10.0
             else:
-                nxt[i, 0] = x + 1
-        elif action == NORTH:
-            if y == n - 1:
-                rewards[i] = -100.0
-            else:
-                nxt[i, 1] = y + 1
-        elif action == SOUTH:
-            if y == 0:
-                rewards[i] = -100.0
-            else:
-                nxt[i, 1] = y - 1
-        elif action == WEST:
-            if x == 0:
-                rewards[i] = -100.0
-            else:
-                nxt[i, 0] = x - 1
-        elif action == SAMPLE:
-            r = rock_at[x, y]
-            if r < 0:
-                rewards[i] = -100.0
-            elif (mask >> r) & 1:
-                rewards[i] = 10.0
-                nxt[i, 2] = mask & ~(1 << r)
-            else:
-                rewards[i] = -10.0
-        else:
-            r = action - 5
-            d = math.hypot(rocks[r, 0] - x, rocks[r, 1] - y)
-            eta = (1.0 + 2.0 ** (-d / HALF_EFFICIENCY_DISTANCE)) / 2.0
-            good = (mask >> r) & 1
-            obs[i] = good if randoms[i] < eta else 1 - good
+                r = action - 5
+                d = math.hypot(rocks[r, 0] - x, rocks[r, 1] - y)
+                eta = (1.0 + 2.0 ** (-d / HALF_EFFICIENCY_DISTANCE)) / 2.0
+                good = (mask >> r) & 1
+                obs[j, i] = good if randoms[i] < eta else 1 - good
     return nxt, rewards, obs, terminal
 
 
@@ -110,7 +115,11 @@ class RockSample(POMDP):
         self.values = _mdp_values(n, k, self.rocks, self.rock_at, discount, 1e-3)
 
     def step(self, states, action, randoms):
-        return _step(states, action, randoms, self.n, self.rocks, self.rock_at)
+        nxt, rewards, obs, terminal = _step(states, np.full(1, action), randoms, self.n, self.rocks, self.rock_at)
+        return nxt[0], rewards[0], obs[0], terminal[0]
+
+    def step_all(self, states, randoms):
+        return _step(states, np.arange(self.n_actions), randoms, self.n, self.rocks, self.rock_at)
 
     def upper_bound(self, states):
         return self.values[states[:, 0], states[:, 1], states[:, 2]]

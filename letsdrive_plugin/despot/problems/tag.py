@@ -78,27 +78,32 @@ DIST = _distances()
 
 
 @njit(cache=True)
-def _step(states, action, randoms, move, opponent):
+def _step(states, actions, randoms, move, opponent):
+    """Every particle under each of ``actions``: next states (A, K, 2), rewards, observations
+    and terminal flags (A, K)."""
     k = states.shape[0]
-    nxt = states.copy()
-    rewards = np.full(k, -1.0)
-    obs = np.empty(k, np.int64)
-    terminal = np.zeros(k, np.bool_)
-    for i in range(k):
-        r, o = states[i, 0], states[i, 1]
-        if action == TAG:
-            if r == o:
-                rewards[i] = 10.0
-                terminal[i] = True
-                obs[i] = ON_OPPONENT
-                continue
-            rewards[i] = -10.0
-            nr = r
-        else:
-            nr = move[r, action]
-        no = opponent[r, o, min(int(randoms[i] * 5.0), 4)]
-        nxt[i, 0], nxt[i, 1] = nr, no
-        obs[i] = ON_OPPONENT if nr == no else nr
+    nxt = np.empty((len(actions), k, 2), states.dtype)
+    rewards = np.full((len(actions), k), -1.0)
+    obs = np.empty((len(actions), k), np.int64)
+    terminal = np.zeros((len(actions), k), np.bool_)
+    for j in range(len(actions)):
+        action = actions[j]
+        for i in range(k):
+            r, o = states[i, 0], states[i, 1]
+            nxt[j, i, 0], nxt[j, i, 1] = r, o
+            if action == TAG:
+                if r == o:
+                    rewards[j, i] = 10.0
+                    terminal[j, i] = True
+                    obs[j, i] = ON_OPPONENT
+                    continue
+                rewards[j, i] = -10.0
+                nr = r
+            else:
+                nr = move[r, action]
+            no = opponent[r, o, min(int(randoms[i] * 5.0), 4)]
+            nxt[j, i, 0], nxt[j, i, 1] = nr, no
+            obs[j, i] = ON_OPPONENT if nr == no else nr
     return nxt, rewards, obs, terminal
 
 
@@ -248,7 +253,11 @@ class Tag(POMDP):
         self._sp = -(1.0 - g) / (1.0 - discount) + 10.0 * g  # SP bound of every (robot, opponent)
 
     def step(self, states, action, randoms):
-        return _step(states, action, randoms, MOVE, OPPONENT)
+        nxt, rewards, obs, terminal = _step(states, np.full(1, action), randoms, MOVE, OPPONENT)
+        return nxt[0], rewards[0], obs[0], terminal[0]
+
+    def step_all(self, states, randoms):
+        return _step(states, np.arange(self.n_actions), randoms, MOVE, OPPONENT)
 
     def upper_bound(self, states):
         """SP: chase the opponent along the shortest path as if it stood still."""
