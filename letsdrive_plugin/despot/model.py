@@ -9,6 +9,7 @@ from __future__ import annotations
 from abc import ABC, abstractmethod
 
 import numpy as np
+from numba import njit
 
 
 class POMDP(ABC):
@@ -67,3 +68,34 @@ class POMDP(ABC):
         """(K,) likelihood of ``obs`` after ``action`` led to ``states``; needed only by
         :class:`~letsdrive_plugin.despot.belief.ParticleBelief` between searches."""
         raise NotImplementedError(f"{type(self).__name__} has no observation_prob for a particle filter")
+
+
+class StateTable:
+    """A precomputed value per state of a model whose state variables are small integers:
+    column ``columns[j]`` of a particle indexes axis j of ``table``.  Looked up for a whole
+    particle set in one compiled call (a bound hook's cost at every new node)."""
+
+    def __init__(self, table: np.ndarray, columns: tuple[int, ...] | None = None):
+        table = np.ascontiguousarray(table, float)
+        columns = tuple(range(table.ndim)) if columns is None else tuple(columns)
+        if len(columns) != table.ndim:
+            raise ValueError("StateTable: one column per table axis")
+        self.flat = table.ravel()
+        self.strides = np.zeros(max(columns) + 1, np.int64)
+        for axis, col in enumerate(columns):
+            self.strides[col] = table.strides[axis] // table.itemsize
+
+    def __call__(self, states: np.ndarray) -> np.ndarray:
+        """(K,) values of the particles (K, D)."""
+        return _lookup(self.flat, self.strides, states)
+
+
+@njit(cache=True)
+def _lookup(flat, strides, states):
+    out = np.empty(states.shape[0])
+    for i in range(states.shape[0]):
+        at = 0
+        for j in range(len(strides)):
+            at += states[i, j] * strides[j]
+        out[i] = flat[at]
+    return out

@@ -7,7 +7,7 @@ import math
 import numpy as np
 from numba import njit
 
-from ..model import POMDP
+from ..model import POMDP, StateTable
 
 NORTH, EAST, SOUTH, WEST, SAMPLE = 0, 1, 2, 3, 4
 BAD, GOOD, NONE = 0, 1, 2
@@ -113,6 +113,8 @@ class RockSample(POMDP):
         for i, (x, y) in enumerate(rocks):
             self.rock_at[x, y] = i
         self.values = _mdp_values(n, k, self.rocks, self.rock_at, discount, 1e-3)
+        self._mdp = StateTable(self.values)
+        self._exit = StateTable(10.0 * discount ** (n - 1 - np.arange(n)), columns=(0,))
 
     def step(self, states, action, randoms):
         nxt, rewards, obs, terminal = _step(states, np.full(1, action), randoms, self.n, self.rocks, self.rock_at)
@@ -122,11 +124,12 @@ class RockSample(POMDP):
         return _step(states, np.arange(self.n_actions), randoms, self.n, self.rocks, self.rock_at)
 
     def upper_bound(self, states):
-        return self.values[states[:, 0], states[:, 1], states[:, 2]]
+        """MDP: the value with every rock's quality known."""
+        return self._mdp(states)
 
     def lower_bound(self, states):
         """EAST: drive straight out of the east edge."""
-        return 10.0 * self.discount ** (self.n - 1 - states[:, 0]), EAST
+        return self._exit(states), EAST
 
     def observation_prob(self, states, action, obs):
         if action < 5:

@@ -7,7 +7,7 @@ from collections import deque
 import numpy as np
 from numba import njit
 
-from ..model import POMDP
+from ..model import POMDP, StateTable
 
 NORTH, EAST, SOUTH, WEST, TAG = 0, 1, 2, 3, 4
 MOVES = ((0, 1), (1, 0), (0, -1), (-1, 0))
@@ -211,14 +211,6 @@ def _mode_mdp_rollout(states, streams, scenarios, depth, horizon, policy, nxt, s
     return total, first
 
 
-@njit(cache=True)
-def _sp_bound(states, table):
-    out = np.empty(states.shape[0])
-    for i in range(states.shape[0]):
-        out[i] = table[states[i, 0], states[i, 1]]
-    return out
-
-
 def _mdp_q(gamma: float, tol: float = 1e-6) -> np.ndarray:
     """(cells, cells, 5) optimal action values of the fully observable Tag."""
     r_idx, o_idx = np.meshgrid(np.arange(N_CELLS), np.arange(N_CELLS), indexing="ij")
@@ -250,7 +242,7 @@ class Tag(POMDP):
         self._counts = np.zeros((2, 0, N_CELLS * N_CELLS), np.int32)  # the rollout's scratch tables
         self._relabel = np.zeros(0, np.int64)
         g = discount ** DIST
-        self._sp = -(1.0 - g) / (1.0 - discount) + 10.0 * g  # SP bound of every (robot, opponent)
+        self._sp = StateTable(-(1.0 - g) / (1.0 - discount) + 10.0 * g)  # of every (robot, opponent)
 
     def step(self, states, action, randoms):
         nxt, rewards, obs, terminal = _step(states, np.full(1, action), randoms, MOVE, OPPONENT)
@@ -261,7 +253,7 @@ class Tag(POMDP):
 
     def upper_bound(self, states):
         """SP: chase the opponent along the shortest path as if it stood still."""
-        return _sp_bound(states, self._sp)
+        return self._sp(states)
 
     def lower_bound(self, states):
         """TRIVIAL: -1 for ever (the base under MODE-MDP rollouts)."""
