@@ -155,7 +155,7 @@ class Despot:
             node.utility_upper = disc * float(uppers[i])
             node.upper = node.utility_upper - lam
             if node.upper < node.lower or node.depth >= cfg.depth - 1:
-                node.upper = node.utility_upper = node.lower
+                node.upper = node.lower  # the utility bound stays: blockers are judged on it
             if priors is not None:
                 node.prior = np.asarray(priors[i], float)
         self.stats.nodes += len(nodes)
