@@ -14,8 +14,10 @@ lower bound, both for all new nodes of an expansion in one call.
 """
 from __future__ import annotations
 
+import gc
 import math
 import time
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from typing import Protocol
 
@@ -252,6 +254,10 @@ class Despot:
     def search(self, particles: np.ndarray, rng: np.random.Generator) -> SearchResult:
         """Plan from a belief given as K equally weighted particles (K, D) (draw them with the
         belief's ``sample``); ``rng`` fills the scenarios' random streams."""
+        with _cyclic_gc_paused():
+            return self._search(particles, rng)
+
+    def _search(self, particles: np.ndarray, rng: np.random.Generator) -> SearchResult:
         cfg = self.config
         wall0, cpu0 = time.perf_counter(), time.process_time()
         self.stats = SearchStats()
@@ -293,6 +299,20 @@ class Despot:
         s.cpu_time = time.process_time() - cpu0
         s.time_tree = s.time_total - s.time_model - s.time_bounds
         return SearchResult(int(action), s, root)
+
+
+@contextmanager
+def _cyclic_gc_paused():
+    """A search allocates tens of thousands of linked nodes; Python's cyclic collector, run
+    every few hundred allocations, would walk the growing tree again and again (a third of a
+    search's time).  Nothing a search frees needs it: the tree is freed after, as a whole."""
+    enabled = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if enabled:
+            gc.enable()
 
 
 def _groups(obs: np.ndarray, keep: np.ndarray) -> list[np.ndarray]:
