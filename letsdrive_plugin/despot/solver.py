@@ -132,10 +132,11 @@ class Despot:
         for i, node in enumerate(nodes):
             horizon = min(cfg.max_policy_sim_len, cfg.depth - node.depth)
             compiled = self.model.rollout(node.states, self.streams, node.scenarios, node.depth, horizon)
-            if compiled is None:
-                action = self.model.default_action(node.states, np.full(len(node.states), 1.0 / k))
-                compiled = self._rollout(node.states, node.scenarios, node.depth, cfg.max_policy_sim_len) * k, action
-            out_v[i], out_a[i] = compiled[0] / k, compiled[1]
+            if compiled is not None:
+                out_v[i], out_a[i] = compiled[0] / k, compiled[1]
+            else:
+                out_a[i] = self.model.default_action(node.states, np.full(len(node.states), 1.0 / k))
+                out_v[i] = self._rollout(node.states, node.scenarios, node.depth, cfg.max_policy_sim_len)
         return out_v, out_a
 
     def _init_bounds(self, nodes: list[BeliefNode], states: np.ndarray, starts: np.ndarray) -> None:
@@ -304,8 +305,8 @@ class Despot:
 @contextmanager
 def _cyclic_gc_paused():
     """A search allocates tens of thousands of linked nodes; Python's cyclic collector, run
-    every few hundred allocations, would walk the growing tree again and again (a third of a
-    search's time).  Nothing a search frees needs it: the tree is freed after, as a whole."""
+    every few hundred allocations, would walk the growing tree again and again (up to a fifth
+    of a search's time).  Nothing a search frees needs it: the tree is freed after, as a whole."""
     enabled = gc.isenabled()
     gc.disable()
     try:
