@@ -1,11 +1,16 @@
 """The sparse belief tree: belief nodes (V) branch on every action into Q nodes, which branch
 only on the observations their scenarios produced.
 
+Parents are held weakly, so a tree has no reference cycles: it is freed as soon as its root is
+dropped, without Python's cyclic collector (and a deep node outlives its root only detached).
+
 All bounds are *weighted and discounted*: a node's value is the sum over its scenarios of
 weight (1/K each) times the value discounted to the root, so a node's bounds add up over its
 children, and the root's are the expected value.
 """
 from __future__ import annotations
+
+import weakref
 
 import numpy as np
 
@@ -20,15 +25,15 @@ class BeliefNode:
     prior: (A,) action prior of a guided search, if any.  visits: trials through this node.
     """
 
-    __slots__ = ("states", "scenarios", "weight", "depth", "parent", "obs", "children", "lower", "upper",
-                 "utility_upper", "default_value", "default_action", "prior", "visits")
+    __slots__ = ("states", "scenarios", "weight", "depth", "_parent", "obs", "children", "lower", "upper",
+                 "utility_upper", "default_value", "default_action", "prior", "visits", "__weakref__")
 
     def __init__(self, states, scenarios, weight, depth, parent=None, obs=None):
         self.states = states
         self.scenarios = scenarios
         self.weight = weight
         self.depth = depth
-        self.parent: ActionNode | None = parent
+        self._parent = weakref.ref(parent) if parent is not None else None
         self.obs = obs
         self.children: list[ActionNode] | None = None
         self.lower = self.upper = self.utility_upper = 0.0
@@ -36,6 +41,10 @@ class BeliefNode:
         self.default_action = 0
         self.prior: np.ndarray | None = None
         self.visits = 0
+
+    @property
+    def parent(self) -> ActionNode | None:
+        return self._parent() if self._parent is not None else None
 
     @property
     def gap(self) -> float:
@@ -58,15 +67,20 @@ class ActionNode:
     """Action ``action`` taken at ``parent``: its step reward (weighted, discounted, minus
     lambda), bounds, and the belief children by observation."""
 
-    __slots__ = ("parent", "action", "step_reward", "children", "lower", "upper", "utility_upper", "visits")
+    __slots__ = ("_parent", "action", "step_reward", "children", "lower", "upper", "utility_upper", "visits",
+                 "__weakref__")
 
     def __init__(self, parent: BeliefNode, action: int, step_reward: float):
-        self.parent = parent
+        self._parent = weakref.ref(parent)
         self.action = action
         self.step_reward = step_reward
         self.children: dict[int, BeliefNode] = {}
         self.lower = self.upper = self.utility_upper = 0.0
         self.visits = 0
+
+    @property
+    def parent(self) -> BeliefNode:
+        return self._parent()
 
 
 def update_action(q: ActionNode, lam: float) -> None:
