@@ -46,12 +46,14 @@ class POMDP(ABC):
     @abstractmethod
     def lower_bound(self, states: np.ndarray) -> tuple[np.ndarray, int]:
         """Closed-form lower bound: (K,) values achievable from each particle, and the action
-        achieving them for the whole set (the node's default move)."""
+        achieving them (the default move).  The action may not depend on which particles are
+        passed: the solver evaluates all new nodes of an expansion in one call."""
 
-    def default_action(self, states: np.ndarray, weights: np.ndarray) -> int | None:
-        """Action of the rollout (default) policy for a particle set, or None for no rollout
-        (the closed-form :meth:`lower_bound` is then the node's lower bound)."""
-        return None
+    def default_action(self, states: np.ndarray, weights: np.ndarray) -> int:
+        """Action of the rollout (default) policy for a particle set.  A model that does not
+        override this has no rollout: its closed-form :meth:`lower_bound` is the node's lower
+        bound, and the rollouts' leaves are valued with it either way."""
+        raise NotImplementedError
 
     def rollout(self, states: np.ndarray, streams: np.ndarray, scenarios: np.ndarray, depth: int,
                 horizon: int) -> tuple[float, int] | None:
