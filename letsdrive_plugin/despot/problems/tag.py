@@ -237,8 +237,7 @@ class Tag(POMDP):
     def __init__(self, discount: float = 0.95):
         self.discount = discount
         self.q = _mdp_q(discount)
-        self.best = self.q.argmax(-1)
-        self._policy = self.best.ravel()  # by joint state id
+        self._policy = self.q.argmax(-1).ravel()  # the MDP action by joint state id
         self._counts = np.zeros((2, 0, N_CELLS * N_CELLS), np.int32)  # the rollout's scratch tables
         self._relabel = np.zeros(0, np.int64)
         g = discount ** DIST
