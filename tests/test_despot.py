@@ -140,21 +140,48 @@ def test_rocksample_model():
     assert a == 1 and np.all(ub >= lb - 1e-9) and len(m.initial_particles()) == 4096
 
 
-def test_tag_compiled_rollout_matches_the_generic_one():
-    class Generic(Tag):
-        def rollout(self, states, streams, scenarios, depth, horizon):
-            return None
+class GenericTag(Tag):
+    """Tag rolled out by the solver's generic (Python, recursive) rollout."""
 
+    def rollout(self, states, streams, scenarios, depth, horizon):
+        return None
+
+
+def generic_default_move(node, streams):
+    s = Despot(GenericTag(), DespotConfig(scenarios=len(streams[0]), trials=1))
+    s.streams, s.stats = streams, SearchStats()
+    v, a = s._default_moves([BeliefNode(node.states, node.scenarios, node.weight, node.depth)], node.states,
+                            np.zeros(1, np.int64))
+    return v[0], a[0]
+
+
+def test_tag_compiled_rollout_matches_the_generic_one():
     rng = np.random.default_rng(3)
-    for model_pair in [(Tag(), Generic())]:
-        parts = model_pair[0].initial_particles()[rng.integers(0, 3364, 120)]
-        values = []
-        for m in model_pair:
-            s = Despot(m, DespotConfig(scenarios=120, trials=1))
-            s.streams, s.stats = np.random.default_rng(4).random((91, 120)), SearchStats()
-            v, a = s._default_moves([BeliefNode(parts, np.arange(120), 1.0, 0)], parts, np.zeros(1, np.int64))
-            values.append((v[0], a[0]))
-        assert values[0][1] == values[1][1] and values[0][0] == pytest.approx(values[1][0], abs=1e-9)
+    parts = Tag().initial_particles()[rng.integers(0, 3364, 120)]
+    node, streams = BeliefNode(parts, np.arange(120), 1.0, 0), np.random.default_rng(4).random((91, 120))
+    s = Despot(Tag(), DespotConfig(scenarios=120, trials=1))
+    s.streams, s.stats = streams, SearchStats()
+    v, a = s._default_moves([node], parts, np.zeros(1, np.int64))
+    gv, ga = generic_default_move(node, streams)
+    assert a[0] == ga and v[0] == pytest.approx(gv, abs=1e-9)
+
+
+def test_nodes_sharing_a_rollout_have_their_own_rollouts_value():
+    """Children reached by the default action take their bounds from the parent's rollout trace,
+    and actions with the same outcome (a move into a wall, a missed Tag) share one rollout: each
+    node's default move must still be what a fresh rollout of its own particles gives."""
+    m, calls = Tag(), []
+    rollout = m.rollout
+    m.rollout = lambda *a: calls.append(1) or rollout(*a)
+    belief = ParticleBelief(m, m.initial_particles(), np.random.default_rng(0))
+    belief.update(0, 20)  # the robot is in cell 20 (top row): North is a wall there
+    solver = Despot(m, DespotConfig(scenarios=100, trials=15, pruning=0.01))
+    r = solver.search(belief.sample(100, np.random.default_rng(1)), np.random.default_rng(2))
+    nodes = list(all_nodes(r.root))
+    assert len(calls) < 0.8 * len(nodes)
+    for b in nodes:
+        v, a = generic_default_move(b, solver.streams)
+        assert b.default_action == a and b.default_value == pytest.approx(m.discount ** b.depth * v, abs=1e-9)
 
 
 def test_pruning_keeps_bounds_consistent_on_tag():

@@ -7,6 +7,7 @@ all K particles of a belief node for one action in one compiled (numba) call.
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -56,10 +57,10 @@ class POMDP(ABC):
         raise NotImplementedError
 
     def rollout(self, states: np.ndarray, streams: np.ndarray, scenarios: np.ndarray, depth: int,
-                horizon: int) -> tuple[float, int] | None:
+                horizon: int) -> tuple[float, int] | RolloutTrace | None:
         """Optional compiled form of the default-policy rollout: the sum over the k particles of
         their discounted values (the closed-form bound added where a rollout stops) and the
-        first action.
+        first action, or the whole :class:`RolloutTrace`.
         Particle i is scenario ``scenarios[i]``; its random number t steps on is
         ``streams[depth + t, scenarios[i]]`` (streams (D + 1, K), time-major, read in place
         rather than copied); the rollout runs at most ``horizon`` steps.  It must behave as the solver's
@@ -70,6 +71,24 @@ class POMDP(ABC):
         """(K,) likelihood of ``obs`` after ``action`` led to ``states``; needed only by
         :class:`~letsdrive_plugin.despot.belief.ParticleBelief` between searches."""
         raise NotImplementedError(f"{type(self).__name__} has no observation_prob for a particle filter")
+
+
+class RolloutTrace(NamedTuple):
+    """A default-policy rollout recorded per history it went through.  The generic rollout
+    plays one action for a group of particles with one history, so a group's part of the
+    rollout is exactly the rollout of the belief node that history leads to: the search takes
+    those nodes' lower bounds from here instead of rolling out again.
+
+    Record 0 is the particle set rolled out; record j > 0 is the group split off by
+    observation ``obs[j]`` one step after record ``parent[j]``'s group (parent < j).
+    ``value[j]``: the sum over the group's particles of their values discounted to the group's
+    step (the closed-form bound added where the rollout stopped); ``action[j]``: the default
+    action for the group.  All arrays (n,)."""
+
+    parent: np.ndarray
+    obs: np.ndarray
+    value: np.ndarray
+    action: np.ndarray
 
 
 class StateTable:

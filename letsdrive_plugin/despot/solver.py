@@ -24,7 +24,7 @@ from typing import Protocol
 import numpy as np
 from numba import njit
 
-from .model import POMDP
+from .model import POMDP, RolloutTrace
 from .tree import ActionNode, BeliefNode, backup, update_action, update_belief
 
 PUCT_FORMS = ("ratio", "numerator")
@@ -119,19 +119,35 @@ class Despot:
             value += self.gamma * self._rollout(nxt[idx], scenarios[idx], depth + 1, steps - 1)
         return value
 
-    def _default_moves(self, nodes: list[BeliefNode], states: np.ndarray, starts: np.ndarray
-                       ) -> tuple[np.ndarray, np.ndarray]:
+    def _default_moves(self, nodes: list[BeliefNode], states: np.ndarray, starts: np.ndarray,
+                       twins: list[int] | None = None) -> tuple[np.ndarray, np.ndarray]:
         """(n,) weighted values (undiscounted to the nodes) and (n,) actions of the default
         policy at each node.  ``states`` holds the nodes' particles one after the other, node
-        i's from ``starts[i]``: a closed-form bound is evaluated for all of them in one call."""
+        i's from ``starts[i]``: a closed-form bound is evaluated for all of them in one call.
+        ``twins[i]`` is an earlier node with the same particles as node i (or i): its rollout
+        is node i's.  A node that already has a ``trace`` takes its record's value."""
         k, cfg = self.config.scenarios, self.config
         if type(self.model).default_action is POMDP.default_action:  # no rollout policy
             values, action = self.model.lower_bound(states)
             return np.add.reduceat(values, starts) / k, np.full(len(nodes), int(action))
         out_v, out_a = np.empty(len(nodes)), np.empty(len(nodes), np.int64)
         for i, node in enumerate(nodes):
+            j = i if twins is None else twins[i]
+            if j != i:
+                out_v[i], out_a[i], node.trace = out_v[j], out_a[j], nodes[j].trace
+                continue
+            if node.trace is not None:
+                trace, record = node.trace
+                out_v[i], out_a[i] = trace.value[record] / k, trace.action[record]
+                continue
             horizon = min(cfg.max_policy_sim_len, cfg.depth - node.depth)
             compiled = self.model.rollout(node.states, self.streams, node.scenarios, node.depth, horizon)
+            if isinstance(compiled, RolloutTrace):
+                # Its records are the rollouts of the nodes below only if those would run to
+                # the same last step, i.e. this one is cut by the tree's depth, not its length.
+                if cfg.max_policy_sim_len >= cfg.depth - node.depth:
+                    node.trace = (compiled, 0)
+                compiled = compiled.value[0], compiled.action[0]
             if compiled is not None:
                 out_v[i], out_a[i] = compiled[0] / k, compiled[1]
             else:
@@ -139,8 +155,9 @@ class Despot:
                 out_v[i] = self._rollout(node.states, node.scenarios, node.depth, cfg.max_policy_sim_len)
         return out_v, out_a
 
-    def _init_bounds(self, nodes: list[BeliefNode], states: np.ndarray, starts: np.ndarray) -> None:
-        """Bounds of new nodes; ``states`` and ``starts`` as in :meth:`_default_moves`."""
+    def _init_bounds(self, nodes: list[BeliefNode], states: np.ndarray, starts: np.ndarray,
+                     twins: list[int] | None = None) -> None:
+        """Bounds of new nodes; ``states``, ``starts`` and ``twins`` as in :meth:`_default_moves`."""
         t0 = time.perf_counter()
         cfg, k, lam = self.config, self.config.scenarios, self.config.pruning
         guided = self.guidance.value(nodes) if self.guidance is not None else None
@@ -149,7 +166,7 @@ class Despot:
             values = np.asarray(guided[0], float) * np.array([node.weight for node in nodes])
             actions = np.asarray(guided[1])
         else:
-            values, actions = self._default_moves(nodes, states, starts)
+            values, actions = self._default_moves(nodes, states, starts, twins)
         uppers = np.add.reduceat(self.model.upper_bound(states), starts) / k
         for i, node in enumerate(nodes):
             disc = self.gamma ** node.depth
@@ -175,20 +192,37 @@ class Despot:
         actions = [ActionNode(node, a, disc * r - lam) for a, r in enumerate((rewards.sum(1) / k).tolist())]
         order, cuts, group_action = _group_by_action(obs, ~terminal)
         if len(order):
+            # Actions with the same outcome (a move into a wall and standing still) lead to the
+            # same belief nodes: each is rolled out once.
+            alias = _same_outcome(nxt, obs, terminal).tolist()
+            inherited = self._rollout_records(node, alias)
             states = nxt.reshape(-1, nxt.shape[-1])[order]
             scenarios = node.scenarios[order % n]
             bounds = cuts.tolist()  # Python ints: the nodes' weights stay Python floats
-            new = []
+            new, twins, first = [], [], {}
             for lo, hi, a, o in zip(bounds, bounds[1:], group_action.tolist(), obs.ravel()[order[cuts[:-1]]].tolist()):
                 q = actions[a]
                 child = BeliefNode(states[lo:hi], scenarios[lo:hi], (hi - lo) / k, node.depth + 1, q, o)
+                child.trace = inherited.get((a, o))
                 q.children[o] = child
+                twins.append(first.setdefault((alias[a], o), len(new)))
                 new.append(child)
-            self._init_bounds(new, states, cuts[:-1])
+            self._init_bounds(new, states, cuts[:-1], twins)
         for q in actions:
             q.lower, q.upper, q.utility_upper = -math.inf, math.inf, math.inf
             update_action(q, lam)
         node.children = actions
+
+    @staticmethod
+    def _rollout_records(node: BeliefNode, alias: list[int]) -> dict[tuple[int, int], tuple[RolloutTrace, int]]:
+        """The records of ``node``'s rollout trace for the children its default action leads
+        to, by (action, observation); the action is the first of those with its outcome."""
+        if node.trace is None:
+            return {}
+        trace, record = node.trace
+        action = alias[int(trace.action[record])]
+        kids = np.flatnonzero(trace.parent == record)
+        return {(action, o): (trace, r) for o, r in zip(trace.obs[kids].tolist(), kids.tolist())}
 
     def _select_action(self, node: BeliefNode) -> ActionNode:
         cfg = self.config
@@ -320,6 +354,32 @@ def _groups(obs: np.ndarray, keep: np.ndarray) -> list[np.ndarray]:
     """Indices of the kept particles, grouped by observation (in increasing observation order)."""
     order, cuts = _group_order(obs, keep)
     return [order[cuts[j]:cuts[j + 1]] for j in range(len(cuts) - 1)]
+
+
+@njit(cache=True)
+def _same_outcome(nxt, obs, terminal):
+    """(A,) for each action the first action after which every particle has the same
+    observation, end and (if it goes on) next state: their children are the same nodes."""
+    n_actions, n = obs.shape
+    alias = np.arange(n_actions)
+    for a in range(1, n_actions):
+        for b in range(a):
+            if alias[b] != b:
+                continue
+            same = True
+            for i in range(n):
+                if obs[a, i] != obs[b, i] or terminal[a, i] != terminal[b, i]:
+                    same = False
+                elif not terminal[a, i]:
+                    for x in range(nxt.shape[2]):
+                        if nxt[a, i, x] != nxt[b, i, x]:
+                            same = False
+                if not same:
+                    break
+            if same:
+                alias[a] = b
+                break
+    return alias
 
 
 @njit(cache=True)

@@ -23,10 +23,12 @@ class BeliefNode:
     lower, upper: bounds; utility_upper: the upper bound without the lambda charges (for
     blocker pruning); default_value / default_action: the default policy's move.
     prior: (A,) action prior of a guided search, if any.  visits: trials through this node.
+    trace: (RolloutTrace, record) of the default-policy rollout this node's lower bound came
+    from, if the model records its rollouts.
     """
 
     __slots__ = ("states", "scenarios", "weight", "depth", "_parent", "obs", "children", "lower", "upper",
-                 "utility_upper", "default_value", "default_action", "prior", "visits", "__weakref__")
+                 "utility_upper", "default_value", "default_action", "prior", "visits", "trace", "__weakref__")
 
     def __init__(self, states, scenarios, weight, depth, parent=None, obs=None):
         self.states = states
@@ -41,6 +43,7 @@ class BeliefNode:
         self.default_action = 0
         self.prior: np.ndarray | None = None
         self.visits = 0
+        self.trace = None
 
     @property
     def parent(self) -> ActionNode | None:

@@ -7,7 +7,7 @@ from collections import deque
 import numpy as np
 from numba import njit
 
-from ..model import POMDP, StateTable
+from ..model import POMDP, RolloutTrace, StateTable
 
 NORTH, EAST, SOUTH, WEST, TAG = 0, 1, 2, 3, 4
 MOVES = ((0, 1), (1, 0), (0, -1), (-1, 0))
@@ -136,10 +136,10 @@ def _mode_of(ids, weights, n_states):
 
 @njit(cache=True)
 def _mode_mdp_rollout(states, streams, scenarios, depth, horizon, policy, nxt, seen, gamma, base, counts, relabel):
-    """Total value of MODE-MDP rollouts of a particle set, split by observation as the generic
-    rollout does: every group of particles with one history plays the MDP action
-    (``policy[state id]``) of its mode, the first state in particle order to reach the largest
-    count (as the authors' ``ModeStatePolicy``).
+    """MODE-MDP rollouts of a particle set, split by observation as the generic rollout does:
+    every group of particles with one history plays the MDP action (``policy[state id]``) of
+    its mode, the first state in particle order to reach the largest count (as the authors'
+    ``ModeStatePolicy``).  Returns the :class:`RolloutTrace` arrays, one record per group.
 
     One pass over the live particles per step: each particle clears its entry in this step's
     (group, state) count table, moves, and is counted in the next step's table, whose group
@@ -150,25 +150,34 @@ def _mode_mdp_rollout(states, streams, scenarios, depth, horizon, policy, nxt, s
     sid = states[:, 0] * N_CELLS + states[:, 1]
     group = np.zeros(k, np.int64)
     live = np.arange(k)
-    action = np.zeros(k, np.int64)
+    action, tagged = np.zeros(k, np.int64), np.zeros(k, np.int64)
     used = np.empty(k, np.int64)
-    # This step's and the next step's (group, state) counts, group modes and their counts.
+    # This step's and the next step's (group, state) counts, and per group its record, size,
+    # mode and the mode's count.
     table, nxt_table = counts[0], counts[1]
+    rec, nxt_rec = np.zeros(k, np.int64), np.zeros(k, np.int64)
+    size, nxt_size = np.zeros(k, np.int64), np.zeros(k, np.int64)
     mode, nxt_mode = np.zeros(k, np.int64), np.zeros(k, np.int64)
     top, nxt_top = np.zeros(k, np.int64), np.zeros(k, np.int64)
+    # The records; a record's value holds its own step's rewards until the final back-up.
+    cap = 2 * horizon + 2
+    parent, seen_at, value, act = np.empty(cap, np.int64), np.empty(cap, np.int64), np.zeros(cap), np.empty(cap, np.int64)
+    parent[0], seen_at[0], size[0], n_rec = -1, -1, k, 1
     for i in range(k):
         c = table[0, sid[i]] + 1
         table[0, sid[i]] = c
         if c > top[0]:
             top[0], mode[0] = c, sid[i]
-    m, n_groups, first, disc, total = k, 1, NORTH, 1.0, 0.0
+    m, n_groups = k, 1
     for t in range(horizon):
         if m == 0:
             break
         for g in range(n_groups):
-            action[g] = policy[mode[g]]
-        if t == 0:
-            first = action[0]
+            action[g] = act[rec[g]] = policy[mode[g]]
+            tagged[g] = 0
+        if n_rec + m > len(parent):  # room for every live particle to found a group
+            n = max(2 * len(parent), n_rec + m)
+            parent, seen_at, value, act = _grown(parent, n), _grown(seen_at, n), _grown(value, n), _grown(act, n)
         m_next, n_next = 0, 0
         row = streams[depth + t]
         for q in range(m):
@@ -176,13 +185,9 @@ def _mode_mdp_rollout(states, streams, scenarios, depth, horizon, policy, nxt, s
             g, s = group[i], sid[i]
             table[g, s] = 0
             a = action[g]
-            if a == TAG:
-                if seen[s] == ON_OPPONENT:
-                    total += disc * 10.0
-                    continue
-                total -= disc * 10.0
-            else:
-                total -= disc
+            if a == TAG and seen[s] == ON_OPPONENT:
+                tagged[g] += 1
+                continue
             s = nxt[s, a, min(int(row[scenarios[i]] * 5.0), 4)]
             sid[i] = s
             code = g * (N_CELLS + 1) + seen[s]
@@ -190,25 +195,41 @@ def _mode_mdp_rollout(states, streams, scenarios, depth, horizon, policy, nxt, s
             if h < 0:
                 h = relabel[code] = n_next
                 used[n_next] = code
-                nxt_top[h] = 0
+                parent[n_rec], seen_at[n_rec], value[n_rec] = rec[g], seen[s], 0.0
+                nxt_rec[h], nxt_size[h], nxt_top[h] = n_rec, 0, 0
+                n_rec += 1
                 n_next += 1
             group[i] = h
+            nxt_size[h] += 1
             c = nxt_table[h, s] + 1
             nxt_table[h, s] = c
             if c > nxt_top[h]:
                 nxt_top[h], nxt_mode[h] = c, s
             live[m_next] = i
             m_next += 1
+        for g in range(n_groups):  # every move costs 1; a Tag earns 10 on the opponent, else costs 10
+            missed = size[g] - tagged[g]
+            value[rec[g]] = 10.0 * (tagged[g] - missed) if action[g] == TAG else -float(size[g])
         for j in range(n_next):
             relabel[used[j]] = -1
-        m, n_groups = m_next, max(n_next, 1)
-        table, nxt_table, mode, nxt_mode, top, nxt_top = nxt_table, table, nxt_mode, mode, nxt_top, top
-        disc *= gamma
-    for q in range(m):  # still going at the horizon: the base bound, and leave the scratch clean
-        i = live[q]
-        total += disc * base
-        table[group[i], sid[i]] = 0
-    return total, first
+        m, n_groups = m_next, n_next
+        table, nxt_table, rec, nxt_rec, size, nxt_size = nxt_table, table, nxt_rec, rec, nxt_size, size
+        mode, nxt_mode, top, nxt_top = nxt_mode, mode, nxt_top, top
+    if m:  # still going at the horizon: the base bound, and leave the scratch clean
+        for g in range(n_groups):
+            value[rec[g]], act[rec[g]] = size[g] * base, policy[mode[g]]
+        for q in range(m):
+            table[group[live[q]], sid[live[q]]] = 0
+    for j in range(n_rec - 1, 0, -1):  # children come after their parents
+        value[parent[j]] += gamma * value[j]
+    return parent[:n_rec].copy(), seen_at[:n_rec].copy(), value[:n_rec].copy(), act[:n_rec].copy()
+
+
+@njit(cache=True)
+def _grown(a, n):
+    out = np.empty(n, a.dtype)
+    out[:len(a)] = a
+    return out
 
 
 def _mdp_q(gamma: float, tol: float = 1e-6) -> np.ndarray:
@@ -267,8 +288,8 @@ class Tag(POMDP):
         if self._counts.shape[1] < len(states):
             self._counts = np.zeros((2, len(states), N_CELLS * N_CELLS), np.int32)
             self._relabel = np.full(len(states) * (N_CELLS + 1), -1, np.int64)
-        return _mode_mdp_rollout(states, streams, scenarios, depth, horizon, self._policy, NEXT, SEEN,
-                                 self.discount, -1.0 / (1.0 - self.discount), self._counts, self._relabel)
+        return RolloutTrace(*_mode_mdp_rollout(states, streams, scenarios, depth, horizon, self._policy, NEXT, SEEN,
+                                               self.discount, -1.0 / (1.0 - self.discount), self._counts, self._relabel))
 
     def observation_prob(self, states, action, obs):
         seen = np.where(states[:, 0] == states[:, 1], ON_OPPONENT, states[:, 0])
