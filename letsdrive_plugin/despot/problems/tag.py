@@ -147,18 +147,14 @@ def _mode_mdp_rollout(states, streams, scenarios, depth, horizon, policy, nxt, s
     ``relabel`` (>= k (cells + 1),) int64, mapping (group, observation) to the next step's
     group, is all -1; both are left so."""
     k = states.shape[0]
+    # The live particles' state ids, groups and scenarios, kept in particle order.
     sid = states[:, 0] * N_CELLS + states[:, 1]
-    group = np.zeros(k, np.int64)
-    live = np.arange(k)
-    action, tagged = np.zeros(k, np.int64), np.zeros(k, np.int64)
+    group, scen = np.zeros(k, np.int64), scenarios.copy()
+    # Per group of this step and of the next: its record, size, mode and the mode's count.
+    per_group = np.zeros((10, k), np.int64)
+    rec, size, mode, top, nxt_rec, nxt_size, nxt_mode, nxt_top, action, tagged = per_group
     used = np.empty(k, np.int64)
-    # This step's and the next step's (group, state) counts, and per group its record, size,
-    # mode and the mode's count.
     table, nxt_table = counts[0], counts[1]
-    rec, nxt_rec = np.zeros(k, np.int64), np.zeros(k, np.int64)
-    size, nxt_size = np.zeros(k, np.int64), np.zeros(k, np.int64)
-    mode, nxt_mode = np.zeros(k, np.int64), np.zeros(k, np.int64)
-    top, nxt_top = np.zeros(k, np.int64), np.zeros(k, np.int64)
     # The records; a record's value holds its own step's rewards until the final back-up.
     cap = 2 * horizon + 2
     parent, seen_at, value, act = np.empty(cap, np.int64), np.empty(cap, np.int64), np.zeros(cap), np.empty(cap, np.int64)
@@ -178,18 +174,18 @@ def _mode_mdp_rollout(states, streams, scenarios, depth, horizon, policy, nxt, s
         if n_rec + m > len(parent):  # room for every live particle to found a group
             n = max(2 * len(parent), n_rec + m)
             parent, seen_at, value, act = _grown(parent, n), _grown(seen_at, n), _grown(value, n), _grown(act, n)
-        m_next, n_next = 0, 0
+        # Consecutive particles mostly share a group: its size and mode stay in registers
+        # (``cur``) rather than being read back from memory for every particle.
+        m_next, n_next, cur, cur_size, cur_top, cur_mode = 0, 0, -1, 0, 0, 0
         row = streams[depth + t]
         for q in range(m):
-            i = live[q]
-            g, s = group[i], sid[i]
+            g, s = group[q], sid[q]
             table[g, s] = 0
             a = action[g]
             if a == TAG and seen[s] == ON_OPPONENT:
                 tagged[g] += 1
                 continue
-            s = nxt[s, a, min(int(row[scenarios[i]] * 5.0), 4)]
-            sid[i] = s
+            s = nxt[s, a, min(int(row[scen[q]] * 5.0), 4)]
             code = g * (N_CELLS + 1) + seen[s]
             h = relabel[code]
             if h < 0:
@@ -199,14 +195,19 @@ def _mode_mdp_rollout(states, streams, scenarios, depth, horizon, policy, nxt, s
                 nxt_rec[h], nxt_size[h], nxt_top[h] = n_rec, 0, 0
                 n_rec += 1
                 n_next += 1
-            group[i] = h
-            nxt_size[h] += 1
+            if h != cur:
+                if cur >= 0:
+                    nxt_size[cur], nxt_top[cur], nxt_mode[cur] = cur_size, cur_top, cur_mode
+                cur, cur_size, cur_top, cur_mode = h, nxt_size[h], nxt_top[h], nxt_mode[h]
+            cur_size += 1
             c = nxt_table[h, s] + 1
             nxt_table[h, s] = c
-            if c > nxt_top[h]:
-                nxt_top[h], nxt_mode[h] = c, s
-            live[m_next] = i
+            if c > cur_top:
+                cur_top, cur_mode = c, s
+            sid[m_next], group[m_next], scen[m_next] = s, h, scen[q]
             m_next += 1
+        if cur >= 0:
+            nxt_size[cur], nxt_top[cur], nxt_mode[cur] = cur_size, cur_top, cur_mode
         for g in range(n_groups):  # every move costs 1; a Tag earns 10 on the opponent, else costs 10
             missed = size[g] - tagged[g]
             value[rec[g]] = 10.0 * (tagged[g] - missed) if action[g] == TAG else -float(size[g])
@@ -219,7 +220,7 @@ def _mode_mdp_rollout(states, streams, scenarios, depth, horizon, policy, nxt, s
         for g in range(n_groups):
             value[rec[g]], act[rec[g]] = size[g] * base, policy[mode[g]]
         for q in range(m):
-            table[group[live[q]], sid[live[q]]] = 0
+            table[group[q], sid[q]] = 0
     for j in range(n_rec - 1, 0, -1):  # children come after their parents
         value[parent[j]] += gamma * value[j]
     return parent[:n_rec].copy(), seen_at[:n_rec].copy(), value[:n_rec].copy(), act[:n_rec].copy()
