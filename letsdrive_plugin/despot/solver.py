@@ -183,28 +183,26 @@ class Despot:
 
     # ---- tree operations ------------------------------------------------------------------
     def _expand(self, node: BeliefNode) -> None:
-        k, lam, n = self.config.scenarios, self.config.pruning, len(node.states)
+        k, lam = self.config.scenarios, self.config.pruning
         disc = self.gamma ** node.depth
         randoms = self.streams[node.depth, node.scenarios]
         t0 = time.perf_counter()
         nxt, rewards, obs, terminal = self.model.step_all(node.states, randoms)
         self.stats.time_model += time.perf_counter() - t0
         actions = [ActionNode(node, a, disc * r - lam) for a, r in enumerate((rewards.sum(1) / k).tolist())]
-        order, cuts, group_action = _group_by_action(obs, ~terminal)
-        if len(order):
-            # Actions with the same outcome (a move into a wall and standing still) lead to the
-            # same belief nodes: each is rolled out once.
-            alias = _same_outcome(nxt, obs, terminal).tolist()
+        states, scenarios, cuts, group_action, group_obs, alias = _children(nxt, obs, terminal, node.scenarios)
+        if len(states):
             inherited = self._rollout_records(node, alias)
-            states = nxt.reshape(-1, nxt.shape[-1])[order]
-            scenarios = node.scenarios[order % n]
             bounds = cuts.tolist()  # Python ints: the nodes' weights stay Python floats
+            alias = alias.tolist()
             new, twins, first = [], [], {}
-            for lo, hi, a, o in zip(bounds, bounds[1:], group_action.tolist(), obs.ravel()[order[cuts[:-1]]].tolist()):
+            for lo, hi, a, o in zip(bounds, bounds[1:], group_action.tolist(), group_obs.tolist()):
                 q = actions[a]
                 child = BeliefNode(states[lo:hi], scenarios[lo:hi], (hi - lo) / k, node.depth + 1, q, o)
                 child.trace = inherited.get((a, o))
                 q.children[o] = child
+                # Actions with the same outcome (a move into a wall and standing still) lead
+                # to the same belief nodes: each is rolled out once.
                 twins.append(first.setdefault((alias[a], o), len(new)))
                 new.append(child)
             self._init_bounds(new, states, cuts[:-1], twins)
@@ -214,13 +212,13 @@ class Despot:
         node.children = actions
 
     @staticmethod
-    def _rollout_records(node: BeliefNode, alias: list[int]) -> dict[tuple[int, int], tuple[RolloutTrace, int]]:
+    def _rollout_records(node: BeliefNode, alias: np.ndarray) -> dict[tuple[int, int], tuple[RolloutTrace, int]]:
         """The records of ``node``'s rollout trace for the children its default action leads
         to, by (action, observation); the action is the first of those with its outcome."""
         if node.trace is None:
             return {}
         trace, record = node.trace
-        action = alias[int(trace.action[record])]
+        action = int(alias[trace.action[record]])
         kids = np.flatnonzero(trace.parent == record)
         return {(action, o): (trace, r) for o, r in zip(trace.obs[kids].tolist(), kids.tolist())}
 
@@ -383,25 +381,33 @@ def _same_outcome(nxt, obs, terminal):
 
 
 @njit(cache=True)
-def _group_by_action(obs, keep):
-    """Children of an expansion.  obs, keep: (A, n), the observation and survival of each
-    particle under each action.  Returns ``order``, flat indices ``a * n + i`` of the kept
-    particles grouped by action, then stably by observation; the group boundaries ``cuts``
-    in that order; and each group's action."""
+def _children(nxt, obs, terminal, scenarios):
+    """The children of an expansion, from every action's step of a node's n particles (nxt
+    (A, n, D), obs and terminal (A, n)) and their scenarios (n,).  Returns the particles that go
+    on, (m, D) states and (m,) scenarios, grouped by action, then stably by observation; the
+    group boundaries ``cuts`` in that order, each group's action and observation; and
+    :func:`_same_outcome`'s aliases."""
     n_actions, n = obs.shape
     order = np.empty(n_actions * n, np.int64)
     cuts = np.empty(n_actions * n + 1, np.int64)
     group_action = np.empty(n_actions * n, np.int64)
+    group_obs = np.empty(n_actions * n, obs.dtype)
     m = g = 0
     for a in range(n_actions):
-        sub, sub_cuts = _group_order(obs[a], keep[a])
+        sub, sub_cuts = _group_order(obs[a], ~terminal[a])
         for j in range(len(sub_cuts) - 1):
-            cuts[g], group_action[g] = m + sub_cuts[j], a
+            cuts[g], group_action[g], group_obs[g] = m + sub_cuts[j], a, obs[a, sub[sub_cuts[j]]]
             g += 1
         order[m:m + len(sub)] = a * n + sub
         m += len(sub)
     cuts[g] = m
-    return order[:m], cuts[:g + 1], group_action[:g]
+    states = np.empty((m, nxt.shape[2]), nxt.dtype)
+    scen = np.empty(m, scenarios.dtype)
+    for j in range(m):
+        a, i = divmod(order[j], n)
+        states[j] = nxt[a, i]
+        scen[j] = scenarios[i]
+    return states, scen, cuts[:g + 1], group_action[:g], group_obs[:g], _same_outcome(nxt, obs, terminal)
 
 
 _FEW = 16  # up to this many distinct observations are bucketed without a sort
