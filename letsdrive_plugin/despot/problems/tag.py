@@ -174,9 +174,9 @@ def _mode_mdp_rollout(states, streams, scenarios, depth, horizon, policy, nxt, s
         if n_rec + m > len(parent):  # room for every live particle to found a group
             n = max(2 * len(parent), n_rec + m)
             parent, seen_at, value, act = _grown(parent, n), _grown(seen_at, n), _grown(value, n), _grown(act, n)
-        # Consecutive particles mostly share a group: its size and mode stay in registers
-        # (``cur``) rather than being read back from memory for every particle.
-        m_next, n_next, cur, cur_size, cur_top, cur_mode = 0, 0, -1, 0, 0, 0
+        # Consecutive particles mostly go on to the same group: its size and mode stay in
+        # registers (``cur``) while they do, rather than being read back for every particle.
+        m_next, n_next, cur, cur_code, cur_size, cur_top, cur_mode = 0, 0, -1, -1, 0, 0, 0
         row = streams[depth + t]
         for q in range(m):
             g, s = group[q], sid[q]
@@ -187,24 +187,24 @@ def _mode_mdp_rollout(states, streams, scenarios, depth, horizon, policy, nxt, s
                 continue
             s = nxt[s, a, min(int(row[scen[q]] * 5.0), 4)]
             code = g * (N_CELLS + 1) + seen[s]
-            h = relabel[code]
-            if h < 0:
-                h = relabel[code] = n_next
-                used[n_next] = code
-                parent[n_rec], seen_at[n_rec], value[n_rec] = rec[g], seen[s], 0.0
-                nxt_rec[h], nxt_size[h], nxt_top[h] = n_rec, 0, 0
-                n_rec += 1
-                n_next += 1
-            if h != cur:
+            if code != cur_code:
                 if cur >= 0:
                     nxt_size[cur], nxt_top[cur], nxt_mode[cur] = cur_size, cur_top, cur_mode
-                cur, cur_size, cur_top, cur_mode = h, nxt_size[h], nxt_top[h], nxt_mode[h]
+                cur = relabel[code]
+                if cur < 0:
+                    cur = relabel[code] = n_next
+                    used[n_next] = code
+                    parent[n_rec], seen_at[n_rec], value[n_rec] = rec[g], seen[s], 0.0
+                    nxt_rec[cur], nxt_size[cur], nxt_top[cur] = n_rec, 0, 0
+                    n_rec += 1
+                    n_next += 1
+                cur_code, cur_size, cur_top, cur_mode = code, nxt_size[cur], nxt_top[cur], nxt_mode[cur]
             cur_size += 1
-            c = nxt_table[h, s] + 1
-            nxt_table[h, s] = c
+            c = nxt_table[cur, s] + 1
+            nxt_table[cur, s] = c
             if c > cur_top:
                 cur_top, cur_mode = c, s
-            sid[m_next], group[m_next], scen[m_next] = s, h, scen[q]
+            sid[m_next], group[m_next], scen[m_next] = s, cur, scen[q]
             m_next += 1
         if cur >= 0:
             nxt_size[cur], nxt_top[cur], nxt_mode[cur] = cur_size, cur_top, cur_mode
