@@ -388,7 +388,8 @@ def _children(nxt, obs, terminal, scenarios):
     group boundaries ``cuts`` in that order, each group's action and observation; and
     :func:`_same_outcome`'s aliases."""
     n_actions, n = obs.shape
-    order = np.empty(n_actions * n, np.int64)
+    states = np.empty((n_actions * n, nxt.shape[2]), nxt.dtype)
+    scen = np.empty(n_actions * n, scenarios.dtype)
     cuts = np.empty(n_actions * n + 1, np.int64)
     group_action = np.empty(n_actions * n, np.int64)
     group_obs = np.empty(n_actions * n, obs.dtype)
@@ -398,16 +399,13 @@ def _children(nxt, obs, terminal, scenarios):
         for j in range(len(sub_cuts) - 1):
             cuts[g], group_action[g], group_obs[g] = m + sub_cuts[j], a, obs[a, sub[sub_cuts[j]]]
             g += 1
-        order[m:m + len(sub)] = a * n + sub
-        m += len(sub)
+        for i in sub:
+            for x in range(nxt.shape[2]):
+                states[m, x] = nxt[a, i, x]
+            scen[m] = scenarios[i]
+            m += 1
     cuts[g] = m
-    states = np.empty((m, nxt.shape[2]), nxt.dtype)
-    scen = np.empty(m, scenarios.dtype)
-    for j in range(m):
-        a, i = divmod(order[j], n)
-        states[j] = nxt[a, i]
-        scen[j] = scenarios[i]
-    return states, scen, cuts[:g + 1], group_action[:g], group_obs[:g], _same_outcome(nxt, obs, terminal)
+    return states[:m], scen[:m], cuts[:g + 1], group_action[:g], group_obs[:g], _same_outcome(nxt, obs, terminal)
 
 
 _FEW = 16  # up to this many distinct observations are bucketed without a sort
