@@ -179,14 +179,14 @@ def _mode_mdp_rollout(states, streams, scenarios, depth, horizon, policy, nxt, s
         m_next, n_next, cur, cur_code, cur_size, cur_top, cur_mode = 0, 0, -1, -1, 0, 0, 0
         row = streams[depth + t]
         for q in range(m):
-            g, s = group[q], sid[q]
-            table[g, s] = 0
+            g, s0 = np.uint64(group[q]), np.uint64(sid[q])  # unsigned: no negative-index wrap-around
+            table[g, s0] = 0
             a = action[g]
-            if a == TAG and seen[s] == ON_OPPONENT:
+            if a == TAG and seen[s0] == ON_OPPONENT:
                 tagged[g] += 1
                 continue
-            s = nxt[s, a, min(int(row[scen[q]] * 5.0), 4)]
-            code = g * (N_CELLS + 1) + seen[s]
+            s = nxt[s0, a, min(int(row[np.uint64(scen[q])] * 5.0), 4)]
+            code = group[q] * (N_CELLS + 1) + seen[s]
             if code != cur_code:
                 if cur >= 0:
                     nxt_size[cur], nxt_top[cur], nxt_mode[cur] = cur_size, cur_top, cur_mode
