@@ -151,14 +151,14 @@ def _mode_mdp_rollout(states, streams, scenarios, depth, horizon, policy, nxt, s
     sid = states[:, 0] * N_CELLS + states[:, 1]
     group, scen = np.zeros(k, np.int64), scenarios.copy()
     # Per group of this step and of the next: its record, size, mode and the mode's count.
-    per_group = np.zeros((10, k), np.int64)
+    per_group = np.empty((10, k), np.int64)
     rec, size, mode, top, nxt_rec, nxt_size, nxt_mode, nxt_top, action, tagged = per_group
     used = np.empty(k, np.int64)
     table, nxt_table = counts[0], counts[1]
     # The records; a record's value holds its own step's rewards until the final back-up.
     cap = 2 * horizon + 2
     parent, seen_at, value, act = np.empty(cap, np.int64), np.empty(cap, np.int64), np.zeros(cap), np.empty(cap, np.int64)
-    parent[0], seen_at[0], size[0], n_rec = -1, -1, k, 1
+    parent[0], seen_at[0], rec[0], size[0], top[0], n_rec = -1, -1, 0, k, 0, 1
     for i in range(k):
         c = table[0, sid[i]] + 1
         table[0, sid[i]] = c
