@@ -147,8 +147,8 @@ class GenericTag(Tag):
         return None
 
 
-def generic_default_move(node, streams):
-    s = Despot(GenericTag(), DespotConfig(scenarios=len(streams[0]), trials=1))
+def generic_default_move(node, streams, max_policy_sim_len=90):
+    s = Despot(GenericTag(), DespotConfig(scenarios=len(streams[0]), trials=1, max_policy_sim_len=max_policy_sim_len))
     s.streams, s.stats = streams, SearchStats()
     v, a = s._default_moves([BeliefNode(node.states, node.scenarios, node.weight, node.depth)], node.states,
                             np.zeros(1, np.int64))
@@ -166,7 +166,10 @@ def test_tag_compiled_rollout_matches_the_generic_one():
     assert a[0] == ga and v[0] == pytest.approx(gv, abs=1e-9)
 
 
-def test_nodes_sharing_a_rollout_have_their_own_rollouts_value():
+# With rollouts shorter than the tree is deep, a trace would end a step early for the nodes
+# below: the search must roll those out afresh (only actions with the same outcome share).
+@pytest.mark.parametrize("sim_len, most_rolled_out", [(90, 0.8), (5, 0.95)])
+def test_nodes_sharing_a_rollout_have_their_own_rollouts_value(sim_len, most_rolled_out):
     """Children reached by the default action take their bounds from the parent's rollout trace,
     and actions with the same outcome (a move into a wall, a missed Tag) share one rollout: each
     node's default move must still be what a fresh rollout of its own particles gives."""
@@ -175,12 +178,12 @@ def test_nodes_sharing_a_rollout_have_their_own_rollouts_value():
     m.rollout = lambda *a: calls.append(1) or rollout(*a)
     belief = ParticleBelief(m, m.initial_particles(), np.random.default_rng(0))
     belief.update(0, 20)  # the robot is in cell 20 (top row): North is a wall there
-    solver = Despot(m, DespotConfig(scenarios=100, trials=15, pruning=0.01))
+    solver = Despot(m, DespotConfig(scenarios=100, trials=15, pruning=0.01, max_policy_sim_len=sim_len))
     r = solver.search(belief.sample(100, np.random.default_rng(1)), np.random.default_rng(2))
     nodes = list(all_nodes(r.root))
-    assert len(calls) < 0.8 * len(nodes)
+    assert len(calls) < most_rolled_out * len(nodes)
     for b in nodes:
-        v, a = generic_default_move(b, solver.streams)
+        v, a = generic_default_move(b, solver.streams, sim_len)
         assert b.default_action == a and b.default_value == pytest.approx(m.discount ** b.depth * v, abs=1e-9)
 
 

@@ -186,7 +186,7 @@ def _mode_mdp_rollout(states, streams, scenarios, depth, horizon, policy, nxt, s
                 tagged[g] += 1
                 continue
             s = nxt[s0, a, min(int(row[np.uint64(scen[q])] * 5.0), 4)]
-            code = group[q] * (N_CELLS + 1) + seen[s]
+            code = group[q] * (N_CELLS + 1) + seen[s]  # signed: numba makes uint64 * int64 a float
             if code != cur_code:
                 if cur >= 0:
                     nxt_size[cur], nxt_top[cur], nxt_mode[cur] = cur_size, cur_top, cur_mode
