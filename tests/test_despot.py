@@ -4,8 +4,7 @@ import pytest
 from letsdrive_plugin.despot import Despot, DespotConfig, ParticleBelief
 from letsdrive_plugin.despot.problems import RockSample, Tag, Tiger
 from letsdrive_plugin.despot.problems.tiger import LISTEN, OPEN_LEFT, OPEN_RIGHT
-from letsdrive_plugin.despot.solver import SearchStats, _group_order
-from letsdrive_plugin.despot.tree import BeliefNode
+from letsdrive_plugin.despot.solver import _group_order
 
 
 def tiger_value(p_left: float, gamma: float = 0.95, acc: float = 0.85) -> float:
@@ -91,6 +90,26 @@ class OneHot:
         return None
 
 
+def test_tree_rows_form_a_consistent_tree():
+    """Every node seen through the views sits where its history says: one level below its
+    parent, holding the part of the parent's scenarios its observation selects."""
+    model = RockSample(7, 8)
+    belief = ParticleBelief(model, model.initial_particles(), np.random.default_rng(0))
+    r = search(model, belief.sample(200, np.random.default_rng(1)), trials=300, pruning=0.1)
+    nodes = list(all_nodes(r.root))
+    assert len(nodes) == r.stats.nodes > 1024  # past the tree's first allocation
+    for b in nodes:
+        assert len(b.history()) == b.depth and b.weight == pytest.approx(len(b.scenarios) / 200)
+        for q in b.children or []:
+            assert q.parent.index == b.index and q.visits <= b.visits
+            obs = list(q.children)
+            assert obs == sorted(obs)
+            kids = np.concatenate([c.scenarios for c in q.children.values()] or [np.zeros(0, int)])
+            assert set(kids) <= set(b.scenarios) and len(set(kids)) == len(kids)
+            for o, c in q.children.items():
+                assert c.obs == o and c.parent.index == q.index and c.history()[-1] == (q.action, o)
+
+
 def test_puct_prior_steers_the_first_trials():
     model = Tiger()
     parts = tiger_particles(0.5, 200)
@@ -147,23 +166,21 @@ class GenericTag(Tag):
         return None
 
 
-def generic_default_move(node, streams, max_policy_sim_len=90):
-    s = Despot(GenericTag(), DespotConfig(scenarios=len(streams[0]), trials=1, max_policy_sim_len=max_policy_sim_len))
-    s.streams, s.stats = streams, SearchStats()
-    v, a = s._default_moves([BeliefNode(node.states, node.scenarios, node.weight, node.depth)], node.states,
-                            np.zeros(1, np.int64))
-    return v[0], a[0]
+def default_move(model, states, scenarios, depth, streams, max_policy_sim_len=90):
+    s = Despot(model, DespotConfig(scenarios=len(streams[0]), trials=1, max_policy_sim_len=max_policy_sim_len))
+    s.streams = streams
+    v, a, _ = s._default_move(states, scenarios, depth)
+    return v, a
 
 
 def test_tag_compiled_rollout_matches_the_generic_one():
-    rng = np.random.default_rng(3)
-    parts = Tag().initial_particles()[rng.integers(0, 3364, 120)]
-    node, streams = BeliefNode(parts, np.arange(120), 1.0, 0), np.random.default_rng(4).random((91, 120))
-    s = Despot(Tag(), DespotConfig(scenarios=120, trials=1))
-    s.streams, s.stats = streams, SearchStats()
-    v, a = s._default_moves([node], parts, np.zeros(1, np.int64))
-    gv, ga = generic_default_move(node, streams)
-    assert a[0] == ga and v[0] == pytest.approx(gv, abs=1e-9)
+    rng, tag = np.random.default_rng(3), Tag()
+    parts = tag.initial_particles()[rng.integers(0, 3364, 120)]
+    for seed in (4, 5):  # the same model, a new search's streams: its outcomes are not the last search's
+        streams = np.random.default_rng(seed).random((91, 120))
+        v, a = default_move(tag, parts, np.arange(120), 0, streams)
+        gv, ga = default_move(GenericTag(), parts, np.arange(120), 0, streams)
+        assert a == ga and v == pytest.approx(gv, abs=1e-9)
 
 
 # With rollouts shorter than the tree is deep, a trace would end a step early for the nodes
@@ -183,7 +200,7 @@ def test_nodes_sharing_a_rollout_have_their_own_rollouts_value(sim_len, most_rol
     nodes = list(all_nodes(r.root))
     assert len(calls) < most_rolled_out * len(nodes)
     for b in nodes:
-        v, a = generic_default_move(b, solver.streams, sim_len)
+        v, a = default_move(GenericTag(), b.states, b.scenarios, b.depth, solver.streams, sim_len)
         assert b.default_action == a and b.default_value == pytest.approx(m.discount ** b.depth * v, abs=1e-9)
 
 

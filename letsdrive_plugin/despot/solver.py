@@ -14,10 +14,7 @@ lower bound, both for all new nodes of an expansion in one call.
 """
 from __future__ import annotations
 
-import gc
-import math
 import time
-from contextlib import contextmanager
 from dataclasses import dataclass, field
 from typing import Protocol
 
@@ -25,7 +22,8 @@ import numpy as np
 from numba import njit
 
 from .model import POMDP, RolloutTrace
-from .tree import ActionNode, BeliefNode, backup, update_action, update_belief
+from .tree import DEPTH, HAS_PRIOR, LOWER, UPPER, WEIGHT, BeliefNode, Tree, init_actions, set_bounds, update_belief
+from .trial import descend
 
 PUCT_FORMS = ("ratio", "numerator")
 
@@ -104,6 +102,11 @@ class Despot:
         self.config = config
         self.guidance = guidance
         self.gamma = model.discount
+        c = config
+        # gamma^d exactly as Python's float power gives it, for every depth of the tree.
+        self.discounts = np.array([self.gamma ** d for d in range(c.depth + 2)])
+        self._trial_params = (model.n_actions, float(c.xi), float(c.pruning), int(c.depth), float(c.puct),
+                              c.puct_form == "ratio", float(c.visit_init), int(c.scenarios))
 
     # ---- bounds ---------------------------------------------------------------------------
     def _rollout(self, states: np.ndarray, scenarios: np.ndarray, depth: int, steps: int) -> float:
@@ -119,190 +122,133 @@ class Despot:
             value += self.gamma * self._rollout(nxt[idx], scenarios[idx], depth + 1, steps - 1)
         return value
 
-    def _default_moves(self, nodes: list[BeliefNode], states: np.ndarray, starts: np.ndarray,
-                       twins: list[int] | None = None) -> tuple[np.ndarray, np.ndarray]:
-        """(n,) weighted values (undiscounted to the nodes) and (n,) actions of the default
-        policy at each node.  ``states`` holds the nodes' particles one after the other, node
-        i's from ``starts[i]``: a closed-form bound is evaluated for all of them in one call.
-        ``twins[i]`` is an earlier node with the same particles as node i (or i): its rollout
-        is node i's.  A node that already has a ``trace`` takes its record's value."""
+    def _default_move(self, states: np.ndarray, scenarios: np.ndarray, depth: int
+                      ) -> tuple[float, int, RolloutTrace | None]:
+        """Weighted value (undiscounted to the node) and action of the default policy at a node
+        holding these particles at ``depth``, and the rollout's trace if the nodes below can
+        take their bounds from it."""
         k, cfg = self.config.scenarios, self.config
+        horizon = min(cfg.max_policy_sim_len, cfg.depth - depth)
+        compiled = self.model.rollout(states, self.streams, scenarios, depth, horizon)
+        trace = None
+        if isinstance(compiled, RolloutTrace):
+            # Its records are the rollouts of the nodes below only if those would run to the
+            # same last step, i.e. this one is cut by the tree's depth, not its length.
+            if cfg.max_policy_sim_len >= cfg.depth - depth:
+                trace = compiled
+            compiled = compiled.value[0], compiled.action[0]
+        if compiled is not None:
+            return compiled[0] / k, int(compiled[1]), trace
+        action = self.model.default_action(states, np.full(len(states), 1.0 / k))
+        return self._rollout(states, scenarios, depth, cfg.max_policy_sim_len), int(action), None
+
+    def _default_moves(self, nodes: range, states: np.ndarray, scenarios: np.ndarray, cuts: np.ndarray,
+                       twins: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(n,) weighted values (undiscounted to the nodes) and (n,) actions of the default
+        policy at new nodes, whose particles are ``cuts[i]:cuts[i + 1]`` of ``states`` and
+        ``scenarios``: a closed-form bound is evaluated for all of them in one call.
+        ``twins[i]`` is an earlier node with the same particles as node i (or i): its rollout
+        is node i's.  A node with a rollout trace record takes the record's value."""
+        k, traces = self.config.scenarios, self.tree.traces
         if type(self.model).default_action is POMDP.default_action:  # no rollout policy
             values, action = self.model.lower_bound(states)
-            return np.add.reduceat(values, starts) / k, np.full(len(nodes), int(action))
+            return np.add.reduceat(values, cuts[:-1]) / k, np.full(len(nodes), int(action))
         out_v, out_a = np.empty(len(nodes)), np.empty(len(nodes), np.int64)
-        for i, node in enumerate(nodes):
-            j = i if twins is None else twins[i]
+        depth = int(self.tree.bi[nodes.start, DEPTH])  # siblings all
+        for i, (node, j, lo, hi) in enumerate(zip(nodes, twins.tolist(), cuts.tolist(), cuts[1:].tolist())):
             if j != i:
-                out_v[i], out_a[i], node.trace = out_v[j], out_a[j], nodes[j].trace
-                continue
-            if node.trace is not None:
-                trace, record = node.trace
+                out_v[i], out_a[i] = out_v[j], out_a[j]
+                if nodes[j] in traces:
+                    traces[node] = traces[nodes[j]]
+            elif node in traces:
+                trace, record = traces[node]
                 out_v[i], out_a[i] = trace.value[record] / k, trace.action[record]
-                continue
-            horizon = min(cfg.max_policy_sim_len, cfg.depth - node.depth)
-            compiled = self.model.rollout(node.states, self.streams, node.scenarios, node.depth, horizon)
-            if isinstance(compiled, RolloutTrace):
-                # Its records are the rollouts of the nodes below only if those would run to
-                # the same last step, i.e. this one is cut by the tree's depth, not its length.
-                if cfg.max_policy_sim_len >= cfg.depth - node.depth:
-                    node.trace = (compiled, 0)
-                compiled = compiled.value[0], compiled.action[0]
-            if compiled is not None:
-                out_v[i], out_a[i] = compiled[0] / k, compiled[1]
             else:
-                out_a[i] = self.model.default_action(node.states, np.full(len(node.states), 1.0 / k))
-                out_v[i] = self._rollout(node.states, node.scenarios, node.depth, cfg.max_policy_sim_len)
+                out_v[i], out_a[i], trace = self._default_move(states[lo:hi], scenarios[lo:hi], depth)
+                if trace is not None:
+                    traces[node] = (trace, 0)
         return out_v, out_a
 
-    def _init_bounds(self, nodes: list[BeliefNode], states: np.ndarray, starts: np.ndarray,
-                     twins: list[int] | None = None) -> None:
-        """Bounds of new nodes; ``states``, ``starts`` and ``twins`` as in :meth:`_default_moves`."""
+    def _init_bounds(self, nodes: range, states: np.ndarray, scenarios: np.ndarray, cuts: np.ndarray,
+                     twins: np.ndarray) -> None:
+        """Bounds of new (sibling) nodes; arguments as in :meth:`_default_moves`."""
         t0 = time.perf_counter()
-        cfg, k, lam = self.config, self.config.scenarios, self.config.pruning
-        guided = self.guidance.value(nodes) if self.guidance is not None else None
-        priors = self.guidance.prior(nodes) if self.guidance is not None else None
+        cfg, k, lam, tree = self.config, self.config.scenarios, self.config.pruning, self.tree
+        views = [BeliefNode(tree, i) for i in nodes] if self.guidance is not None else None
+        guided = self.guidance.value(views) if views else None
+        priors = self.guidance.prior(views) if views else None
+        rows = slice(nodes.start, nodes.stop)
         if guided is not None:
-            values = np.asarray(guided[0], float) * np.array([node.weight for node in nodes])
-            actions = np.asarray(guided[1])
+            values, actions = np.asarray(guided[0], float) * tree.bf[rows, WEIGHT], np.asarray(guided[1])
         else:
-            values, actions = self._default_moves(nodes, states, starts, twins)
-        uppers = np.add.reduceat(self.model.upper_bound(states), starts) / k
-        for i, node in enumerate(nodes):
-            disc = self.gamma ** node.depth
-            node.default_value, node.default_action = disc * float(values[i]), int(actions[i])
-            node.lower = node.default_value
-            node.utility_upper = disc * float(uppers[i])
-            node.upper = node.utility_upper - lam
-            if node.upper < node.lower or node.depth >= cfg.depth - 1:
-                node.upper = node.lower  # the utility bound stays: blockers are judged on it
-            if priors is not None:
-                node.prior = np.asarray(priors[i], float)
+            values, actions = self._default_moves(nodes, states, scenarios, cuts, twins)
+        uppers = np.add.reduceat(self.model.upper_bound(states), cuts[:-1]) / k
+        set_bounds(tree.bf, tree.bi, nodes.start, self.discounts, values, np.asarray(actions, np.int64), uppers, lam,
+                   cfg.depth)
+        if priors is not None:
+            tree.prior[rows], tree.bi[rows, HAS_PRIOR] = priors, 1
         self.stats.nodes += len(nodes)
         self.stats.time_bounds += time.perf_counter() - t0
 
     # ---- tree operations ------------------------------------------------------------------
-    def _expand(self, node: BeliefNode) -> None:
-        k, lam = self.config.scenarios, self.config.pruning
-        disc = self.gamma ** node.depth
-        randoms = self.streams[node.depth, node.scenarios]
+    def _expand(self, node: int) -> None:
+        k, lam, tree = self.config.scenarios, self.config.pruning, self.tree
+        states, scenarios = tree.particles(node)
+        depth = int(tree.bi[node, DEPTH])
         t0 = time.perf_counter()
-        nxt, rewards, obs, terminal = self.model.step_all(node.states, randoms)
+        nxt, rewards, obs, terminal = self.model.step_all(states, self.streams[depth, scenarios])
         self.stats.time_model += time.perf_counter() - t0
-        actions = [ActionNode(node, a, disc * r - lam) for a, r in enumerate((rewards.sum(1) / k).tolist())]
-        states, scenarios, cuts, group_action, group_obs, alias = _children(nxt, obs, terminal, node.scenarios)
-        if len(states):
-            inherited = self._rollout_records(node, alias)
-            bounds = cuts.tolist()  # Python ints: the nodes' weights stay Python floats
-            alias = alias.tolist()
-            new, twins, first = [], [], {}
-            for lo, hi, a, o in zip(bounds, bounds[1:], group_action.tolist(), group_obs.tolist()):
-                q = actions[a]
-                child = BeliefNode(states[lo:hi], scenarios[lo:hi], (hi - lo) / k, node.depth + 1, q, o)
-                child.trace = inherited.get((a, o))
-                q.children[o] = child
-                # Actions with the same outcome (a move into a wall and standing still) lead
-                # to the same belief nodes: each is rolled out once.
-                twins.append(first.setdefault((alias[a], o), len(new)))
-                new.append(child)
-            self._init_bounds(new, states, cuts[:-1], twins)
-        for q in actions:
-            q.lower, q.upper, q.utility_upper = -math.inf, math.inf, math.inf
-            update_action(q, lam)
-        node.children = actions
+        step_rewards = self.discounts[depth] * (rewards.sum(1) / k) - lam
+        states, scenarios, cuts, group_action, group_obs, alias, twins = _children(nxt, obs, terminal, scenarios)
+        new = tree.expand(node, step_rewards, states, scenarios, cuts, group_action, group_obs, k)
+        if len(new):
+            self._inherit_rollout(node, new, group_action, group_obs, alias)
+            self._init_bounds(new, states, scenarios, cuts, twins)
+        init_actions(tree.bf, tree.bi, tree.qf, tree.qi, node, lam, tree.n_actions)
 
-    @staticmethod
-    def _rollout_records(node: BeliefNode, alias: np.ndarray) -> dict[tuple[int, int], tuple[RolloutTrace, int]]:
-        """The records of ``node``'s rollout trace for the children its default action leads
-        to, by (action, observation); the action is the first of those with its outcome."""
-        if node.trace is None:
-            return {}
-        trace, record = node.trace
-        action = int(alias[trace.action[record]])
+    def _inherit_rollout(self, node: int, new: range, group_action: np.ndarray, group_obs: np.ndarray,
+                         alias: np.ndarray) -> None:
+        """Hand the records of ``node``'s rollout trace to the children its default action leads
+        to (the children of the first action with that action's outcome)."""
+        traces = self.tree.traces
+        if node not in traces:
+            return
+        trace, record = traces[node]
         kids = np.flatnonzero(trace.parent == record)
-        return {(action, o): (trace, r) for o, r in zip(trace.obs[kids].tolist(), kids.tolist())}
+        by_obs = dict(zip(trace.obs[kids].tolist(), kids.tolist()))
+        for g in np.flatnonzero(group_action == alias[trace.action[record]]).tolist():
+            r = by_obs.get(int(group_obs[g]))
+            if r is not None:
+                traces[new[g]] = (trace, r)
 
-    def _select_action(self, node: BeliefNode) -> ActionNode:
-        cfg = self.config
-        if node.prior is None or cfg.puct <= 0:
-            return max(node.children, key=lambda q: q.upper)
-        n_b = max(node.weight * cfg.scenarios, cfg.visit_init)
-        big_n = (node.visits + cfg.visit_init) * n_b
-
-        def score(q: ActionNode) -> float:
-            small = (q.visits + cfg.visit_init) * n_b + 1.0
-            ratio = math.sqrt(big_n / small) if cfg.puct_form == "ratio" else math.sqrt(big_n) / small
-            return q.upper + cfg.puct * node.prior[q.action] * ratio * node.weight
-
-        return max(node.children, key=score)
-
-    def _weu(self, node: BeliefNode, root: BeliefNode) -> float:
-        return node.gap - self.config.xi * node.weight * root.gap
-
-    def _find_blocker(self, node: BeliefNode) -> BeliefNode | None:
-        lam, count, cur = self.config.pruning, 1, node
-        while cur is not None:
-            if cur.utility_upper - count * lam <= cur.default_value:
-                return cur
-            count += 1
-            cur = cur.parent.parent if cur.parent is not None else None
-        return None
-
-    def _exploit_blockers(self, node: BeliefNode) -> None:
-        cur = node
-        while cur is not None:
-            blocker = self._find_blocker(cur)
-            if blocker is None:
-                return
-            if cur.parent is None or blocker is cur:
-                cur.collapse()
-            else:
-                for sibling in cur.parent.children.values():
-                    sibling.collapse()
-            backup(cur, self.config.pruning)
-            cur = cur.parent.parent if cur.parent is not None else None
-
-    def _trial(self, root: BeliefNode) -> int:
-        cfg, node = self.config, root
+    def _trial(self) -> int:
+        """One trial; returns the depth it ended at."""
+        tree, node, resume = self.tree, 0, False
         while True:
-            node.visits += 1
-            if cfg.pruning > 0:
-                self._exploit_blockers(node)
-            if node.gap <= 0:
-                break
-            if node.children is None:
-                self._expand(node)
-            q = self._select_action(node)
-            q.visits += 1
-            if not q.children:
-                break
-            child = max(q.children.values(), key=lambda b: self._weu(b, root))
-            node = child
-            if node.depth >= cfg.depth or self._weu(node, root) <= 0:
-                break
-        backup(node, cfg.pruning)
-        return node.depth
+            node, leaf = descend(tree.bf, tree.bi, tree.qf, tree.qi, tree.prior, node, resume, *self._trial_params)
+            if not leaf:
+                return int(tree.bi[node, DEPTH])
+            self._expand(node)
+            resume = True
 
     # ---- the search -----------------------------------------------------------------------
     def search(self, particles: np.ndarray, rng: np.random.Generator) -> SearchResult:
         """Plan from a belief given as K equally weighted particles (K, D) (draw them with the
         belief's ``sample``); ``rng`` fills the scenarios' random streams."""
-        with _cyclic_gc_paused():
-            return self._search(particles, rng)
-
-    def _search(self, particles: np.ndarray, rng: np.random.Generator) -> SearchResult:
-        cfg = self.config
+        cfg, n_actions = self.config, self.model.n_actions
         wall0, cpu0 = time.perf_counter(), time.process_time()
         self.stats = SearchStats()
         # Scenario k's number at depth d is streams[d, k]: time-major, so that a step of a node's
         # scenarios reads one contiguous row.
         self.streams = np.ascontiguousarray(rng.random((len(particles), cfg.depth + 1)).T)
-        root = BeliefNode(np.asarray(particles), np.arange(len(particles)), len(particles) / cfg.scenarios, 0)
-        self._init_bounds([root], root.states, np.zeros(1, np.int64))
+        self.tree = tree = Tree(n_actions)
+        particles, scenarios = np.asarray(particles), np.arange(len(particles))
+        tree.add_root(particles, scenarios, len(particles) / cfg.scenarios)
+        self._init_bounds(range(1), particles, scenarios, np.array([0, len(particles)]), np.zeros(1, np.int64))
         depths = []
         trials_cpu0, trials_wall0 = time.process_time(), time.perf_counter()
         next_check = 0.0  # wall seconds before which the CPU budget cannot be used up
-        while root.gap > 1e-6:
+        while tree.bf[0, UPPER] - tree.bf[0, LOWER] > 1e-6:
             n = len(depths)
             if cfg.trials is not None:
                 if n >= cfg.trials:
@@ -316,8 +262,9 @@ class Despot:
                     if predicted >= cfg.time:
                         break
                     next_check = wall + (cfg.time - predicted)
-            depths.append(self._trial(root))
-        update_belief(root)
+            depths.append(self._trial())
+        update_belief(tree.bf, tree.bi, tree.qf, 0, n_actions)
+        root = BeliefNode(tree, 0)
         action = root.default_action
         if root.children:
             best = max(root.children, key=lambda q: q.lower)
@@ -332,20 +279,6 @@ class Despot:
         s.cpu_time = time.process_time() - cpu0
         s.time_tree = s.time_total - s.time_model - s.time_bounds
         return SearchResult(int(action), s, root)
-
-
-@contextmanager
-def _cyclic_gc_paused():
-    """A search allocates tens of thousands of linked nodes; Python's cyclic collector, run
-    every few hundred allocations, would walk the growing tree again and again (up to a fifth
-    of a search's time).  Nothing a search frees needs it: the tree is freed after, as a whole."""
-    enabled = gc.isenabled()
-    gc.disable()
-    try:
-        yield
-    finally:
-        if enabled:
-            gc.enable()
 
 
 def _groups(obs: np.ndarray, keep: np.ndarray) -> list[np.ndarray]:
@@ -386,7 +319,8 @@ def _children(nxt, obs, terminal, scenarios):
     (A, n, D), obs and terminal (A, n)) and their scenarios (n,).  Returns the particles that go
     on, (m, D) states and (m,) scenarios, grouped by action, then stably by observation; the
     group boundaries ``cuts`` in that order, each group's action and observation; and
-    :func:`_same_outcome`'s aliases."""
+    :func:`_same_outcome`'s aliases, and for each group the first with the same particles
+    (the group itself, or the same observation's group of the action it is an alias of)."""
     n_actions, n = obs.shape
     states = np.empty((n_actions * n, nxt.shape[2]), nxt.dtype)
     scen = np.empty(n_actions * n, scenarios.dtype)
@@ -405,7 +339,15 @@ def _children(nxt, obs, terminal, scenarios):
             scen[m] = scenarios[i]
             m += 1
     cuts[g] = m
-    return states[:m], scen[:m], cuts[:g + 1], group_action[:g], group_obs[:g], _same_outcome(nxt, obs, terminal)
+    alias = _same_outcome(nxt, obs, terminal)
+    first_group = np.full(n_actions + 1, g)
+    for j in range(g - 1, -1, -1):
+        first_group[group_action[j]] = j
+    twins = np.empty(g, np.int64)
+    for j in range(g):
+        a = group_action[j]
+        twins[j] = first_group[alias[a]] + j - first_group[a]
+    return states[:m], scen[:m], cuts[:g + 1], group_action[:g], group_obs[:g], alias, twins
 
 
 _FEW = 16  # up to this many distinct observations are bucketed without a sort

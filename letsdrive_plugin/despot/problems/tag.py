@@ -120,6 +120,9 @@ def _joint_tables() -> tuple[np.ndarray, np.ndarray]:
 
 
 NEXT, SEEN = _joint_tables()
+# The rollout's one table: next id and the observation there, packed as id * 32 + observation
+# (int16, a quarter of NEXT's size, and one load per particle step instead of two).
+NEXT_SEEN = (NEXT << 5 | SEEN[NEXT]).astype(np.int16)
 
 
 @njit(cache=True)
@@ -135,7 +138,8 @@ def _mode_of(ids, weights, n_states):
 
 
 @njit(cache=True)
-def _mode_mdp_rollout(states, streams, scenarios, depth, horizon, policy, nxt, seen, gamma, base, counts, relabel):
+def _mode_mdp_rollout(states, outcomes, scenarios, depth, horizon, policy, next_seen, seen, gamma, base, counts,
+                      relabel):
     """MODE-MDP rollouts of a particle set, split by observation as the generic rollout does:
     every group of particles with one history plays the MDP action (``policy[state id]``) of
     its mode, the first state in particle order to reach the largest count (as the authors'
@@ -145,7 +149,8 @@ def _mode_mdp_rollout(states, streams, scenarios, depth, horizon, policy, nxt, s
     (group, state) count table, moves, and is counted in the next step's table, whose group
     modes are kept on the way.  ``counts`` (2, >= k, states) int32 is zeroed scratch and
     ``relabel`` (>= k (cells + 1),) int64, mapping (group, observation) to the next step's
-    group, is all -1; both are left so."""
+    group, is all -1; both are left so.  ``outcomes`` (D + 1, K) are the scenarios' opponent
+    outcomes (:func:`_outcomes`), ``next_seen`` is :data:`NEXT_SEEN`."""
     k = states.shape[0]
     # The live particles' state ids, groups and scenarios, kept in particle order.
     sid = states[:, 0] * N_CELLS + states[:, 1]
@@ -177,7 +182,7 @@ def _mode_mdp_rollout(states, streams, scenarios, depth, horizon, policy, nxt, s
         # Consecutive particles mostly go on to the same group: its size and mode stay in
         # registers (``cur``) while they do, rather than being read back for every particle.
         m_next, n_next, cur, cur_code, cur_size, cur_top, cur_mode = 0, 0, -1, -1, 0, 0, 0
-        row = streams[depth + t]
+        row = outcomes[depth + t]
         for q in range(m):
             g, s0 = np.uint64(group[q]), np.uint64(sid[q])  # unsigned: no negative-index wrap-around
             table[g, s0] = 0
@@ -185,8 +190,9 @@ def _mode_mdp_rollout(states, streams, scenarios, depth, horizon, policy, nxt, s
             if a == TAG and seen[s0] == ON_OPPONENT:
                 tagged[g] += 1
                 continue
-            s = nxt[s0, a, min(int(row[np.uint64(scen[q])] * 5.0), 4)]
-            code = group[q] * (N_CELLS + 1) + seen[s]  # signed: numba makes uint64 * int64 a float
+            packed = next_seen[s0, a, row[np.uint64(scen[q])]]
+            s, seen_s = packed >> 5, packed & 31
+            code = group[q] * (N_CELLS + 1) + seen_s  # signed: numba makes uint64 * int64 a float
             if code != cur_code:
                 if cur >= 0:
                     nxt_size[cur], nxt_top[cur], nxt_mode[cur] = cur_size, cur_top, cur_mode
@@ -194,7 +200,7 @@ def _mode_mdp_rollout(states, streams, scenarios, depth, horizon, policy, nxt, s
                 if cur < 0:
                     cur = relabel[code] = n_next
                     used[n_next] = code
-                    parent[n_rec], seen_at[n_rec], value[n_rec] = rec[g], seen[s], 0.0
+                    parent[n_rec], seen_at[n_rec], value[n_rec] = rec[g], seen_s, 0.0
                     nxt_rec[cur], nxt_size[cur], nxt_top[cur] = n_rec, 0, 0
                     n_rec += 1
                     n_next += 1
@@ -224,6 +230,11 @@ def _mode_mdp_rollout(states, streams, scenarios, depth, horizon, policy, nxt, s
     for j in range(n_rec - 1, 0, -1):  # children come after their parents
         value[parent[j]] += gamma * value[j]
     return parent[:n_rec].copy(), seen_at[:n_rec].copy(), value[:n_rec].copy(), act[:n_rec].copy()
+
+
+def _outcomes(randoms: np.ndarray) -> np.ndarray:
+    """The opponent's outcome (0..4, as :func:`_step` draws it) for each random number, int8."""
+    return np.minimum((randoms * 5.0).astype(np.int64), 4).astype(np.int8)
 
 
 @njit(cache=True)
@@ -262,6 +273,7 @@ class Tag(POMDP):
         self._policy = self.q.argmax(-1).ravel()  # the MDP action by joint state id
         self._counts = np.zeros((2, 0, N_CELLS * N_CELLS), np.int32)  # the rollout's scratch tables
         self._relabel = np.zeros(0, np.int64)
+        self._streams = self._outcomes = None
         g = discount ** DIST
         self._sp = StateTable(-(1.0 - g) / (1.0 - discount) + 10.0 * g)  # of every (robot, opponent)
 
@@ -289,7 +301,10 @@ class Tag(POMDP):
         if self._counts.shape[1] < len(states):
             self._counts = np.zeros((2, len(states), N_CELLS * N_CELLS), np.int32)
             self._relabel = np.full(len(states) * (N_CELLS + 1), -1, np.int64)
-        return RolloutTrace(*_mode_mdp_rollout(states, streams, scenarios, depth, horizon, self._policy, NEXT, SEEN,
+        if streams is not self._streams:  # a new search: its outcomes once, for all its rollouts
+            self._streams, self._outcomes = streams, _outcomes(streams)
+        return RolloutTrace(*_mode_mdp_rollout(states, self._outcomes, scenarios, depth, horizon, self._policy,
+                                               NEXT_SEEN, SEEN,
                                                self.discount, -1.0 / (1.0 - self.discount), self._counts, self._relabel))
 
     def observation_prob(self, states, action, obs):
