@@ -154,7 +154,7 @@ class Despot:
             values, action = self.model.lower_bound(states)
             return np.add.reduceat(values, cuts[:-1]) / k, np.full(len(nodes), int(action))
         out_v, out_a = np.empty(len(nodes)), np.empty(len(nodes), np.int64)
-        depth = int(self.tree.bi[nodes.start, DEPTH])  # siblings all
+        depth = int(self.tree.bi[nodes.start, DEPTH])  # new nodes are all one level below the expanded one
         for i, (node, j, lo, hi) in enumerate(zip(nodes, twins.tolist(), cuts.tolist(), cuts[1:].tolist())):
             if j != i:
                 out_v[i], out_a[i] = out_v[j], out_a[j]
