@@ -304,8 +304,8 @@ class Tag(POMDP):
         if streams is not self._streams:  # a new search: its outcomes once, for all its rollouts
             self._streams, self._outcomes = streams, _outcomes(streams)
         return RolloutTrace(*_mode_mdp_rollout(states, self._outcomes, scenarios, depth, horizon, self._policy,
-                                               NEXT_SEEN, SEEN,
-                                               self.discount, -1.0 / (1.0 - self.discount), self._counts, self._relabel))
+                                               NEXT_SEEN, SEEN, self.discount, -1.0 / (1.0 - self.discount),
+                                               self._counts, self._relabel))
 
     def observation_prob(self, states, action, obs):
         seen = np.where(states[:, 0] == states[:, 1], ON_OPPONENT, states[:, 0])
