@@ -54,13 +54,12 @@ class Tree:
             size = max(2 * len(self.qf), self.n_actions_used + actions)
             self.qf, self.qi = _grown(self.qf, size), _grown(self.qi, size)
 
-    def add_root(self, states: np.ndarray, scenarios: np.ndarray, weight: float) -> int:
-        self.reserve(1, 0)
+    def add_root(self, states: np.ndarray, scenarios: np.ndarray, weight: float) -> None:
+        """Row 0: the belief searched from."""
         self.blocks.append((states, scenarios))
         self.bf[0, WEIGHT] = weight
         self.bi[0] = (0, -1, 0, 0, -1, 0, 0, 0, 0, len(states))
         self.n_beliefs = 1
-        return 0
 
     def expand(self, node: int, step_rewards: np.ndarray, states: np.ndarray, scenarios: np.ndarray,
                cuts: np.ndarray, group_action: np.ndarray, group_obs: np.ndarray, k: int) -> range:
