@@ -207,7 +207,8 @@ def test_nodes_sharing_a_rollout_have_their_own_rollouts_value(sim_len, most_rol
 def test_pruning_keeps_bounds_consistent_on_tag():
     m = Tag()
     belief = ParticleBelief(m, m.initial_particles(), np.random.default_rng(0))
-    r = search(m, belief.sample(100, np.random.default_rng(1)), trials=50, pruning=0.01)
+    # lambda = 0.1: strong enough that this belief's tree collapses some nodes (0.01 does not).
+    r = search(m, belief.sample(100, np.random.default_rng(1)), trials=50, pruning=0.1)
     collapsed = 0
     for b in all_nodes(r.root):
         # Pruning collapses upper bounds to the default move, so lower <= upper need not hold
@@ -230,3 +231,13 @@ def test_observation_groups_are_stable_and_sorted(distinct):
     idx = np.flatnonzero(keep)
     assert np.array_equal(order, idx[np.argsort(obs[idx], kind="stable")])
     assert np.array_equal(cuts, np.r_[0, np.flatnonzero(np.diff(obs[order])) + 1, len(order)])
+
+
+def test_initial_belief_is_shuffled_before_resampling():
+    # Tag's 3364 initial particles are its 841 states tiled four times, in order; systematic
+    # resampling of that ordered list would draw 125 states four times each.
+    m = Tag()
+    belief = ParticleBelief(m, m.initial_particles(), np.random.default_rng(0))
+    drawn = belief.sample(500, np.random.default_rng(1))
+    assert len(np.unique(drawn, axis=0)) > 350
+    assert sorted(map(tuple, belief.initial)) == sorted(map(tuple, m.initial_particles()))

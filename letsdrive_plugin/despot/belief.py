@@ -16,11 +16,16 @@ class ParticleBelief:
     """Particles (N, D) with weights.  :meth:`update` steps every particle with a fresh random
     number, weights it by the observation's likelihood, drops terminal or impossible ones and
     resamples back to N when the effective sample size falls below N/2.  If every particle
-    dies, it restarts from the initial particles and replays the history."""
+    dies, it restarts from the initial particles and replays the history.
+
+    The initial particles are shuffled once: problems list them in order (every state, tiled),
+    and systematic resampling of an ordered list draws evenly spaced, hence repeated, states
+    (Tag's first 500 scenarios would be 125 states four times); the authors' filter shuffles
+    too."""
 
     def __init__(self, model: POMDP, particles: np.ndarray, rng: np.random.Generator):
         self.model = model
-        self.initial = np.asarray(particles)
+        self.initial = rng.permutation(np.asarray(particles))
         self.rng = rng
         self.particles = self.initial.copy()
         self.weights = np.full(len(self.particles), 1.0 / len(self.particles))
