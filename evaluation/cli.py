@@ -8,7 +8,7 @@ from sumo_scenarios.errors import ArgumentParser
 
 
 def main(argv: list[str]) -> int:
-    from letsdrive_plugin.batch_cli import add_batch_arguments, batch_jobs
+    from letsdrive_plugin.runs.options import add_batch_arguments, batch_jobs
 
     p = ArgumentParser(prog="letsdrive evaluate", description="Batch-evaluate planners over map sets.")
     add_batch_arguments(p)

@@ -3,7 +3,7 @@
 - collision rate: fraction of drives with at least one collision (pedestrian or building);
 - success rate: fraction of drives that reached the goal within the time limit (120 s);
 - time-to-goal: mean over successful drives, s;
-- decelerations: braking onsets per drive (see ``letsdrive_plugin.drive``);
+- decelerations: braking onsets per drive (see ``letsdrive_plugin.sim.drive``);
 - decision time: mean and 95th percentile of the planner's per-decision wall time, ms.
 
 Rates carry the binomial standard error sqrt(p (1 - p) / n); means carry s / sqrt(n).

@@ -1,5 +1,5 @@
 """Evaluation runs: the worker that drives a job and stores its row, and the resumable loop
-with the paper's table at the end (see :mod:`letsdrive_plugin.batch` for jobs and seeds).
+with the paper's table at the end (see :mod:`letsdrive_plugin.runs.jobs` for jobs and seeds).
 """
 from __future__ import annotations
 
@@ -8,9 +8,9 @@ from pathlib import Path
 
 import numpy as np
 
-from letsdrive_plugin.batch import EpisodeJob, run_jobs
-from letsdrive_plugin.executors import Executor
-from letsdrive_plugin.records import EpisodeStore
+from letsdrive_plugin.runs.executors import Executor
+from letsdrive_plugin.runs.jobs import EpisodeJob, run_jobs
+from letsdrive_plugin.runs.records import EpisodeStore
 
 from .report import write_summary
 

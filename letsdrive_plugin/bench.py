@@ -34,10 +34,10 @@ from sumo_scenarios.errors import ArgumentParser
 def bench_porca(agents: int, steps: int = 200, repeats: int = 7, map_name: str = "cross-10") -> dict:
     from sumo_scenarios import load_scenario
 
-    from .collision import car_discs
-    from .crowd import Crowd, CrowdConfig
-    from .porca import crowd_step
-    from .vehicle import VehicleParams
+    from .physics.collision import car_discs
+    from .physics.porca import crowd_step
+    from .physics.vehicle import VehicleParams
+    from .sim.crowd import Crowd, CrowdConfig
 
     sc = load_scenario(map_name)
     veh = VehicleParams()
@@ -61,8 +61,8 @@ def bench_porca(agents: int, steps: int = 200, repeats: int = 7, map_name: str =
 
 
 def bench_drive(peds: int, mirror: str, drives: int = 3, map_name: str = "cross-10") -> dict:
-    from .crowd import CrowdConfig
-    from .drive import DriveConfig, run_drive
+    from .sim.crowd import CrowdConfig
+    from .sim.drive import DriveConfig, run_drive
 
     base = DriveConfig(map=map_name, mirror=mirror, max_time=60.0, crowd=CrowdConfig(n_peds=peds))
     run_drive(replace(base, max_time=1.0))  # warm-up (numba cache, SUMO libraries)
@@ -78,9 +78,9 @@ def bench_drive(peds: int, mirror: str, drives: int = 3, map_name: str = "cross-
 
 def bench_planner(planner: str, scenarios: int, motion: str, seconds: float = 15.0, peds: int = 20,
                   map_name: str = "cross-10") -> dict:
-    from .crowd import CrowdConfig
-    from .drive import DriveConfig, run_drive
     from .planners import make_planner
+    from .sim.crowd import CrowdConfig
+    from .sim.drive import DriveConfig, run_drive
 
     inner = make_planner(planner, scenarios=scenarios, motion_model=motion)
     trials: list[int] = []
@@ -105,7 +105,7 @@ def bench_planner(planner: str, scenarios: int, motion: str, seconds: float = 15
 def bench_hybrid_astar() -> dict:
     from sumo_scenarios import load_scenario, map_sets
 
-    from .hybrid_astar import plan_path
+    from .driving.hybrid_astar import plan_path
 
     times = []
     for name in [m for names in map_sets().values() for m in names]:
@@ -151,7 +151,7 @@ def bench_despot(problem: str, budget: float, episodes: int, workers: int = 1, o
 
     from tqdm import tqdm
 
-    from .records import EpisodeStore
+    from .runs.records import EpisodeStore
 
     def key(row):
         return (row["problem"], row["time"], row.get("trials_budget"), row["seed"])
@@ -181,9 +181,9 @@ def bench_despot(problem: str, budget: float, episodes: int, workers: int = 1, o
 def bench_raster(repeats: int = 5, batch: int = 64, map_name: str = "cross-10") -> dict:
     from sumo_scenarios import load_scenario
 
-    from .drive import DriveConfig, run_drive
-    from .intended_path import IntendedPath
-    from .raster import HistoryRaster, history_window
+    from .driving.intended_path import IntendedPath
+    from .features.raster import HistoryRaster, history_window
+    from .sim.drive import DriveConfig, run_drive
 
     sc = load_scenario(map_name)
     drive = run_drive(DriveConfig(map=map_name, seed=0, mirror="none", max_time=30.0, record=True))

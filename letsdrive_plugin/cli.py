@@ -8,7 +8,7 @@ from importlib import import_module
 
 COMMANDS = {
     "maps": ("sumo_scenarios.cli", "list the map sets or render a map"),
-    "drive": ("letsdrive_plugin.drive_cli", "run one seeded drive, optionally rendered to a GIF/MP4"),
+    "drive": ("letsdrive_plugin.sim.cli", "run one seeded drive, optionally rendered to a GIF/MP4"),
     "evaluate": ("evaluation.cli", "batch-evaluate planners over map sets (resumable)"),
     "collect": ("training.cli", "collect expert demonstrations for the networks (resumable)"),
     "bench": ("letsdrive_plugin.bench", "benchmarks: porca, drive, planner, hybrid-astar, despot, raster, env"),

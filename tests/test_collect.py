@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 from conftest import kill_when_rows
 
-from letsdrive_plugin.batch import EpisodeJob
-from letsdrive_plugin.raster import HistoryRaster, history_window
+from letsdrive_plugin.features.raster import HistoryRaster, history_window
+from letsdrive_plugin.runs.jobs import EpisodeJob
 from sumo_scenarios import get_map, load_scenario
 from training.collect import drive_samples, returns, steer_bins
 from training.dataset import load_manifest, load_samples

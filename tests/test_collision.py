@@ -2,7 +2,11 @@ import math
 
 import numpy as np
 
-from letsdrive_plugin.collision import footprint_outline, hits_building, pedestrians_hit
+from letsdrive_plugin.physics.collision import (
+    footprint_outline,
+    hits_building,
+    pedestrians_hit,
+)
 from sumo_scenarios import load_scenario
 from sumo_scenarios.scenario import RASTER_RES
 

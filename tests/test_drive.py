@@ -3,8 +3,8 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from letsdrive_plugin.crowd import CrowdConfig
-from letsdrive_plugin.drive import DriveConfig, run_drive
+from letsdrive_plugin.sim.crowd import CrowdConfig
+from letsdrive_plugin.sim.drive import DriveConfig, run_drive
 from sumo_scenarios import UserError, load_scenario
 
 SHORT = DriveConfig(map="t-12", seed=3, max_time=25.0, mirror="none")

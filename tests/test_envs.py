@@ -4,10 +4,10 @@ import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
 
-import letsdrive_plugin  # noqa: F401  (registers the ids)
+import letsdrive_plugin.envs  # noqa: F401  (registers the ids)
 from letsdrive_plugin.envs import ENVS
 from letsdrive_plugin.envs.crowd_env import CrowdDrivingEnv
-from letsdrive_plugin.world import World
+from letsdrive_plugin.sim.world import World
 from sumo_scenarios import load_scenario
 
 
@@ -93,7 +93,7 @@ def test_bad_config_is_one_clear_error():
 
 def test_async_vector_env_runs_one_sumo_per_worker():
     envs = gym.vector.AsyncVectorEnv(
-        [lambda: gym.make("letsdrive_plugin:letsdrive/Map-v0", map="t-12", config={"mirror": "sumo"})] * 2,
+        [lambda: gym.make("letsdrive_plugin.envs:letsdrive/Map-v0", map="t-12", config={"mirror": "sumo"})] * 2,
         context="spawn")
     try:
         obs, _ = envs.reset(seed=[0, 1])

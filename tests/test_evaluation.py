@@ -8,9 +8,9 @@ import time
 import pytest
 from conftest import kill_when_rows
 
-from letsdrive_plugin.executors import LocalPoolExecutor, WorkerDied
 from evaluation.metrics import summarize
-from letsdrive_plugin.records import EpisodeStore
+from letsdrive_plugin.runs.executors import LocalPoolExecutor, WorkerDied
+from letsdrive_plugin.runs.records import EpisodeStore
 
 ROW = {"map": "m", "planner": "p", "seed": 0, "settings": "s", "success": True, "collision": False,
        "time_to_goal": 20.0, "decelerations": 3, "decision_ms_mean": 1.0, "decision_ms_p95": 2.0}
@@ -80,7 +80,7 @@ def test_killed_evaluation_resumes_without_losing_or_repeating_drives(tmp_path):
         assert old in rows
     assert "| train | nh-porca | peds=30,max_time=120 | 8 |" in (out / "summary.md").read_text()
     # Any row is reproduced by a single drive with its seed.
-    from letsdrive_plugin.drive import DriveConfig, run_drive
+    from letsdrive_plugin.sim.drive import DriveConfig, run_drive
 
     row = rows[3]
     again = run_drive(DriveConfig(map=row["map"], planner=row["planner"], seed=row["seed"], mirror="none")).row()

@@ -3,8 +3,16 @@ import math
 import numpy as np
 import pytest
 
-from letsdrive_plugin.orca import (agent_line, det, linear_program1, linear_program2, linear_program3,
-                                   obstacle_lines, polygon_obstacles, solve_velocity)
+from letsdrive_plugin.physics.orca import (
+    agent_line,
+    det,
+    linear_program1,
+    linear_program2,
+    linear_program3,
+    obstacle_lines,
+    polygon_obstacles,
+    solve_velocity,
+)
 
 TAU, DT = 2.5, 0.1
 

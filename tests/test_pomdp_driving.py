@@ -4,11 +4,20 @@ import math
 import numpy as np
 import pytest
 
-from letsdrive_plugin.crowd_belief import CrowdBelief
-from letsdrive_plugin.crowd_pomdp import ACC, CAR_COLS, CUR, DEC, PED_COLS, CrowdDrivingPOMDP, ModelParams, Rewards
-from letsdrive_plugin.hybrid_astar import plan_path
+from letsdrive_plugin.driving.belief import CrowdBelief
+from letsdrive_plugin.driving.hybrid_astar import plan_path
+from letsdrive_plugin.driving.model import (
+    ACC,
+    CAR_COLS,
+    CUR,
+    DEC,
+    PED_COLS,
+    CrowdDrivingPOMDP,
+    ModelParams,
+    Rewards,
+)
+from letsdrive_plugin.physics.vehicle import VehicleParams
 from letsdrive_plugin.planners import Observation, Task, make_planner
-from letsdrive_plugin.vehicle import VehicleParams
 from sumo_scenarios import load_scenario
 
 SC = load_scenario("cross-10")
@@ -89,7 +98,7 @@ def test_standing_pedestrians_are_believed_to_stop():
 
 @pytest.mark.parametrize("name", ["cross-08", "t-08", "y-12", "test-curved-skew"])
 def test_hybrid_astar_paths_are_collision_free_and_feasible(name):
-    from letsdrive_plugin.collision import hits_building
+    from letsdrive_plugin.physics.collision import hits_building
     from sumo_scenarios.scenario import RASTER_RES
 
     sc = load_scenario(name)
@@ -135,8 +144,8 @@ def test_a_decision_with_a_trial_budget_is_repeatable():
 def test_decoupled_planner_stops_for_a_pedestrian_standing_on_its_path():
     # (The joint planner, at the trial budgets affordable here, does not always: BENCHMARKS.md.)
     name = "decoupled-pomdp"
-    from letsdrive_plugin.collision import pedestrians_hit
-    from letsdrive_plugin.vehicle import CarState
+    from letsdrive_plugin.physics.collision import pedestrians_hit
+    from letsdrive_plugin.physics.vehicle import CarState
 
     t = task(arm_to=2)  # east start, west goal: straight through the junction
     x, y, yaw = SC.ego_starts[0]

@@ -3,8 +3,8 @@ import math
 import numpy as np
 import pytest
 
-from letsdrive_plugin.orca import agent_line, polygon_obstacles
-from letsdrive_plugin.porca import PorcaParams, crowd_step, pedestrian_share
+from letsdrive_plugin.physics.orca import agent_line, polygon_obstacles
+from letsdrive_plugin.physics.porca import PorcaParams, crowd_step, pedestrian_share
 
 NO_OBSTACLES = polygon_obstacles([])
 

@@ -4,7 +4,12 @@ import math
 import numpy as np
 import pytest
 
-from letsdrive_plugin.sumo_bridge import SimulationRunning, SumoMirror, front_bumper, navigational_angle
+from letsdrive_plugin.sim.sumo_bridge import (
+    SimulationRunning,
+    SumoMirror,
+    front_bumper,
+    navigational_angle,
+)
 from sumo_scenarios import load_scenario, map_sets
 
 

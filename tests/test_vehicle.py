@@ -3,7 +3,7 @@ import math
 import numpy as np
 import pytest
 
-from letsdrive_plugin.vehicle import CarState, VehicleParams, bicycle_step
+from letsdrive_plugin.physics.vehicle import CarState, VehicleParams, bicycle_step
 
 P = VehicleParams()
 

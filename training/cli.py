@@ -10,7 +10,7 @@ from sumo_scenarios.errors import ArgumentParser
 
 
 def main(argv: list[str]) -> int:
-    from letsdrive_plugin.batch_cli import add_batch_arguments, batch_jobs
+    from letsdrive_plugin.runs.options import add_batch_arguments, batch_jobs
 
     p = ArgumentParser(prog="letsdrive collect", description="Collect expert demonstrations (H, I, steer, accel, value).")
     add_batch_arguments(p)

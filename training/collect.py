@@ -43,11 +43,15 @@ from pathlib import Path
 
 import numpy as np
 
-from letsdrive_plugin.batch import EpisodeJob, package_version, run_jobs
-from letsdrive_plugin.crowd_pomdp import Rewards
-from letsdrive_plugin.executors import Executor
-from letsdrive_plugin.raster import HistoryLayout, HistoryRaster, history_window
-from letsdrive_plugin.records import EpisodeStore
+from letsdrive_plugin.driving.model import Rewards
+from letsdrive_plugin.features.raster import (
+    HistoryLayout,
+    HistoryRaster,
+    history_window,
+)
+from letsdrive_plugin.runs.executors import Executor
+from letsdrive_plugin.runs.jobs import EpisodeJob, package_version, run_jobs
+from letsdrive_plugin.runs.records import EpisodeStore
 from sumo_scenarios import UserError, load_scenario
 
 FORMAT = "letsdrive-expert-v1"

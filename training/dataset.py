@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from letsdrive_plugin.records import EpisodeStore
+from letsdrive_plugin.runs.records import EpisodeStore
 from sumo_scenarios import UserError
 
 from .collect import FORMAT

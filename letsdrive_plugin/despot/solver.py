@@ -22,7 +22,18 @@ import numpy as np
 from numba import njit
 
 from .model import POMDP, RolloutTrace
-from .tree import DEPTH, HAS_PRIOR, LOWER, UPPER, WEIGHT, BeliefNode, Tree, init_actions, set_bounds, update_belief
+from .tree import (
+    DEPTH,
+    HAS_PRIOR,
+    LOWER,
+    UPPER,
+    WEIGHT,
+    BeliefNode,
+    Tree,
+    init_actions,
+    set_bounds,
+    update_belief,
+)
 from .trial import descend
 
 PUCT_FORMS = ("ratio", "numerator")

@@ -10,8 +10,24 @@ import math
 
 from numba import njit
 
-from .tree import (DEFAULT_VALUE, DEPTH, FIRST_ACTION, HAS_PRIOR, LOWER, PARENT, Q_END, Q_FIRST, Q_UPPER,
-                   Q_VISITS, UPPER, UTILITY, VISITS, WEIGHT, backup, parent_belief)
+from .tree import (
+    DEFAULT_VALUE,
+    DEPTH,
+    FIRST_ACTION,
+    HAS_PRIOR,
+    LOWER,
+    PARENT,
+    Q_END,
+    Q_FIRST,
+    Q_UPPER,
+    Q_VISITS,
+    UPPER,
+    UTILITY,
+    VISITS,
+    WEIGHT,
+    backup,
+    parent_belief,
+)
 
 
 @njit(cache=True)

@@ -1,6 +1,6 @@
 """Gymnasium envs (highway-env conventions) for crowd driving on the SUMO maps.
 
-Registered on ``import letsdrive_plugin``:
+Registered on ``import letsdrive_plugin.envs`` (or ``gymnasium.make("letsdrive_plugin.envs:letsdrive/Map-v0")``):
 
 - ``letsdrive/Map-v0``: one map, ``gymnasium.make("letsdrive/Map-v0", map="t-12")`` or
   ``config={"maps": [...]}``;
@@ -25,3 +25,6 @@ def register_envs() -> None:
     for env_id, entry_point in ENVS.items():
         if env_id not in registry:
             register(id=env_id, entry_point=entry_point, max_episode_steps=MAX_EPISODE_STEPS)
+
+
+register_envs()

@@ -15,8 +15,8 @@ from __future__ import annotations
 import numpy as np
 from gymnasium import spaces
 
-from ..crowd_pomdp import N_STEER, joint_command
-from ..vehicle import VehicleParams
+from ..driving.model import N_STEER, joint_command
+from ..physics.vehicle import VehicleParams
 from .factory import build
 
 

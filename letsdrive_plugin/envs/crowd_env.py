@@ -24,12 +24,12 @@ import gymnasium as gym
 
 from sumo_scenarios import MapSpec, load_scenario, resolve_maps
 
-from ..crowd import CrowdConfig
-from ..crowd_pomdp import Rewards
-from ..intended_path import IntendedPath
-from ..raster import History
-from ..vehicle import VehicleParams
-from ..world import MIRRORS, World
+from ..driving.intended_path import IntendedPath
+from ..driving.model import Rewards
+from ..features.raster import History
+from ..physics.vehicle import VehicleParams
+from ..sim.crowd import CrowdConfig
+from ..sim.world import MIRRORS, World
 from .action import action_factory
 from .observation import observation_factory
 
@@ -161,8 +161,8 @@ class CrowdDrivingEnv(gym.Env):
     def render(self):
         if self.render_mode != "rgb_array" or self.world is None:
             return None
-        from ..drive import Frame
-        from ..render import TopDownView
+        from ..sim.drive import Frame
+        from ..sim.render import TopDownView
 
         w = self.world
         if self._view is None or self._view.scenario is not w.scenario:

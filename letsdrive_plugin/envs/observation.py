@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from gymnasium import spaces
 
-from ..raster import HistoryLayout, HistoryRaster
+from ..features.raster import HistoryLayout, HistoryRaster
 from .factory import build
 
 if TYPE_CHECKING:

@@ -8,7 +8,7 @@ import numpy as np
 
 from sumo_scenarios import Scenario
 
-from ..vehicle import VehicleParams
+from ..physics.vehicle import VehicleParams
 
 
 @dataclass(frozen=True)

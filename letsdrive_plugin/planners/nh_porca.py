@@ -15,10 +15,10 @@ import numpy as np
 from sumo_scenarios.scenario import RASTER_RES
 from sumo_scenarios.visibility import route_target
 
-from ..collision import car_discs
-from ..orca import polygon_obstacles
-from ..porca import PorcaParams, vehicle_velocity
-from ..pursuit import pursuit_steer
+from ..physics.collision import car_discs
+from ..physics.orca import polygon_obstacles
+from ..physics.porca import PorcaParams, vehicle_velocity
+from ..physics.pursuit import pursuit_steer
 from .base import Command, Observation, Planner, Task
 
 

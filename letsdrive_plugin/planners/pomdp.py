@@ -14,14 +14,19 @@ from dataclasses import dataclass, fields, replace
 
 import numpy as np
 
-from ..crowd_belief import BeliefParams, CrowdBelief
-from ..crowd_pomdp import CrowdDrivingPOMDP, ModelParams, Rewards, acceleration, joint_command
 from ..despot import Despot, DespotConfig
-from ..intended_path import IntendedPath
-from ..porca import PorcaParams
-from ..pursuit import path_target, pursuit_steer
+from ..driving.belief import BeliefParams, CrowdBelief
+from ..driving.intended_path import IntendedPath
+from ..driving.model import (
+    CrowdDrivingPOMDP,
+    ModelParams,
+    Rewards,
+    acceleration,
+    joint_command,
+)
+from ..physics.porca import PorcaParams
+from ..physics.pursuit import path_target, pursuit_steer
 from .base import Command, Observation, Planner, Task
-
 
 # The authors' RSS search settings, except K (5 there) and a CPU budget that leaves room for
 # the belief update inside the 0.3 s decision.

@@ -11,8 +11,8 @@ from PIL import Image
 from sumo_scenarios import Scenario, UserError
 from sumo_scenarios.render import Canvas, draw_map
 
+from ..physics.vehicle import VehicleParams
 from .drive import DriveResult, Frame
-from .vehicle import VehicleParams
 
 CAR = (40, 160, 40)
 CAR_HIT = (30, 30, 230)

@@ -6,8 +6,8 @@ import argparse
 
 from sumo_scenarios import UserError, load_scenario, resolve_maps
 
-from .batch import EpisodeJob, make_jobs
-from .planners import PLANNERS, SEARCH_PLANNERS
+from ..planners import PLANNERS, SEARCH_PLANNERS
+from .jobs import EpisodeJob, make_jobs
 
 
 def add_batch_arguments(p: argparse.ArgumentParser) -> None:

@@ -7,7 +7,7 @@ from dataclasses import replace
 from sumo_scenarios import UserError
 from sumo_scenarios.errors import ArgumentParser
 
-from .planners import PLANNERS
+from ..planners import PLANNERS
 
 
 def drive_parser() -> ArgumentParser:
@@ -41,7 +41,7 @@ def main(argv: list[str]) -> int:
         raise UserError(str(exc)) from None
     if args.render and not args.render.lower().endswith((".gif", ".mp4")):
         raise UserError(f"--render {args.render}: use a .gif or .mp4 file name")
-    from .planners import SEARCH_PLANNERS, make_planner
+    from ..planners import SEARCH_PLANNERS, make_planner
 
     budget = {k: v for k, v in (("trials", args.trials), ("time", args.budget)) if v is not None}
     if budget and args.planner not in SEARCH_PLANNERS:

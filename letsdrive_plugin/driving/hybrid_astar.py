@@ -22,7 +22,7 @@ from sumo_scenarios import Scenario, UserError
 from sumo_scenarios.scenario import RASTER_RES
 from sumo_scenarios.visibility import clearance_lookup
 
-from .vehicle import VehicleParams, bicycle_step
+from ..physics.vehicle import VehicleParams, bicycle_step
 
 
 @dataclass(frozen=True)

@@ -44,7 +44,7 @@ from numba import njit
 
 from sumo_scenarios import Scenario
 
-from .vehicle import VehicleParams
+from ..physics.vehicle import VehicleParams
 
 PED_CHANNELS, PATH_CHANNEL, CAR_CHANNELS = (0, 1, 2, 3), 4, (5, 6, 7, 8)
 _BINOMIAL = np.array([1.0, 4.0, 6.0, 4.0, 1.0]) / 16.0

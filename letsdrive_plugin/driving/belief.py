@@ -21,11 +21,11 @@ from sumo_scenarios import Scenario
 from sumo_scenarios.scenario import RASTER_RES
 from sumo_scenarios.visibility import route_target
 
-from .collision import car_discs
-from .crowd_pomdp import CAR_COLS, PED_COLS
-from .orca import polygon_obstacles
-from .porca import PorcaParams, pedestrian_responses
-from .vehicle import VehicleParams
+from ..physics.collision import car_discs
+from ..physics.orca import polygon_obstacles
+from ..physics.porca import PorcaParams, pedestrian_responses
+from ..physics.vehicle import VehicleParams
+from .model import CAR_COLS, PED_COLS
 
 
 @dataclass(frozen=True)

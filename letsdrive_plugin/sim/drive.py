@@ -23,10 +23,10 @@ import numpy as np
 
 from sumo_scenarios import MapSpec, UserError, load_scenario
 
+from ..physics.porca import PorcaParams
+from ..physics.vehicle import VehicleParams
+from ..planners import Observation, Planner, make_planner
 from .crowd import CrowdConfig
-from .planners import Observation, Planner, make_planner
-from .porca import PorcaParams
-from .vehicle import VehicleParams
 from .world import MIRRORS, World
 
 NEAR_RADIUS = 20.0  # m; "pedestrians near the car" in the drive statistics

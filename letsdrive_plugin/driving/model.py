@@ -31,12 +31,12 @@ from numba import njit
 from sumo_scenarios import Scenario
 from sumo_scenarios.scenario import RASTER_RES
 
-from .collision import hits_building
-from .despot.model import POMDP
-from .orca import polygon_obstacles
-from .porca import PorcaParams, crowd_step
-from .pursuit import path_target, pursuit_steer
-from .vehicle import VehicleParams, bicycle_step
+from ..despot.model import POMDP
+from ..physics.collision import hits_building
+from ..physics.orca import polygon_obstacles
+from ..physics.porca import PorcaParams, crowd_step
+from ..physics.pursuit import path_target, pursuit_steer
+from ..physics.vehicle import VehicleParams, bicycle_step
 
 CUR, ACC, DEC = 0, 1, 2
 N_STEER = 15

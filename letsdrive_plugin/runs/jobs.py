@@ -5,7 +5,7 @@ both this loop with their own worker function.  Job ``i`` of every planner drive
 ``maps[i % len(maps)]`` with seed ``base_seed + i``, so planners are compared on the same
 drives, and any row replays with ``letsdrive drive --map MAP --planner PLANNER --seed SEED``.
 
-Rows go to an :class:`~letsdrive_plugin.records.EpisodeStore` as each drive finishes; a
+Rows go to an :class:`~letsdrive_plugin.runs.records.EpisodeStore` as each drive finishes; a
 rerun skips the keys already there, so a killed run loses no finished drive and never counts
 one twice.
 """
@@ -49,9 +49,9 @@ class EpisodeJob:
 
     def run(self, **drive):
         """Drive it (``drive``: further :class:`DriveConfig` fields); returns the DriveResult."""
-        from .crowd import CrowdConfig
-        from .drive import DriveConfig, run_drive
-        from .planners import make_planner
+        from ..planners import make_planner
+        from ..sim.crowd import CrowdConfig
+        from ..sim.drive import DriveConfig, run_drive
 
         config = DriveConfig(map=self.spec, planner=self.planner, seed=self.seed, mirror=self.mirror,
                              max_time=self.max_time, crowd=CrowdConfig(n_peds=self.n_peds), **drive)

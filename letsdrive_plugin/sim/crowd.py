@@ -17,8 +17,8 @@ from sumo_scenarios import Scenario
 from sumo_scenarios.scenario import RASTER_RES
 from sumo_scenarios.visibility import route_target
 
-from .orca import polygon_obstacles
-from .porca import PorcaParams, crowd_step
+from ..physics.orca import polygon_obstacles
+from ..physics.porca import PorcaParams, crowd_step
 
 
 @dataclass(frozen=True)

@@ -2,7 +2,7 @@
 
 Our state is the source of truth; :meth:`World.step` advances it by one simulator step
 (``sim_dt``, SUMO's 0.1 s) under a held command and mirrors it into SUMO.  The drive loop
-(:mod:`letsdrive_plugin.drive`) and the gymnasium env (:mod:`letsdrive_plugin.envs`) both run
+(:mod:`letsdrive_plugin.sim.drive`) and the gymnasium env (:mod:`letsdrive_plugin.envs`) both run
 on it, so an env episode with seed S starts exactly like ``letsdrive drive --seed S``.
 """
 from __future__ import annotations
@@ -15,11 +15,11 @@ import numpy as np
 from sumo_scenarios import Scenario, UserError
 from sumo_scenarios.scenario import RASTER_RES
 
-from .collision import car_discs, hits_building, pedestrians_hit
+from ..physics.collision import car_discs, hits_building, pedestrians_hit
+from ..physics.porca import PorcaParams
+from ..physics.vehicle import CarState, VehicleParams
+from ..planners import Observation, Task
 from .crowd import Crowd, CrowdConfig
-from .planners import Observation, Task
-from .porca import PorcaParams
-from .vehicle import CarState, VehicleParams
 
 MIRRORS = ("sumo", "none")
 MIN_COLLISION_SPEED = 1e-3  # m/s; a pedestrian walking into a standing car is not counted (authors' rule)

@@ -11,9 +11,9 @@ import numpy as np
 
 from sumo_scenarios import Scenario
 
+from ..physics.pursuit import path_target
+from ..physics.vehicle import VehicleParams
 from .hybrid_astar import NoPathError, plan_path
-from .pursuit import path_target
-from .vehicle import VehicleParams
 
 
 class IntendedPath:

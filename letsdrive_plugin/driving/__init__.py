@@ -1,0 +1,5 @@
+"""The crowd-driving POMDP of the paper's §IV-A and what a POMDP planner needs around it:
+the particle layout (:mod:`.layout`), rewards (:mod:`.rewards`), the compiled transition
+(:mod:`.transition`), the bounds and default policy (:mod:`.policy`), the model behind the
+solver's interface (:mod:`.model`), the belief over pedestrians' intentions and modes
+(:mod:`.belief`), Hybrid A* (:mod:`.hybrid_astar`) and the intended path (:mod:`.intended_path`)."""
