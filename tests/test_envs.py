@@ -7,6 +7,9 @@ from gymnasium.utils.env_checker import check_env
 import letsdrive_plugin.envs  # noqa: F401  (registers the ids)
 from letsdrive_plugin.envs import ENVS
 from letsdrive_plugin.envs.crowd_env import CrowdDrivingEnv
+from letsdrive_plugin.planners import Command
+from letsdrive_plugin.sim.crowd import CrowdConfig
+from letsdrive_plugin.sim.drive import DriveConfig, run_drive
 from letsdrive_plugin.sim.world import World
 from sumo_scenarios import load_scenario
 
@@ -14,7 +17,17 @@ from sumo_scenarios import load_scenario
 def test_ids_are_registered_on_import():
     for env_id in ENVS:
         assert env_id in gym.registry
-    assert gym.spec("letsdrive/Map-v0").max_episode_steps == 360
+    assert gym.spec("letsdrive/Map-v0").max_episode_steps is None  # the env truncates after `duration` s
+
+
+def test_episode_is_truncated_after_its_duration():
+    env = CrowdDrivingEnv({"mirror": "none", "peds": 0, "duration": 1.5, "action": {"type": "Continuous"}})
+    env.reset(seed=0)
+    for n in range(1, 10):
+        _, _, term, trunc, info = env.step(np.array([-1.0, 0.0]))  # stand still
+        if term or trunc:
+            break
+    assert (n, term, trunc, info["outcome"]) == (5, False, True, "timeout") and info["time"] == pytest.approx(1.5)
 
 
 @pytest.mark.parametrize("mirror", ["none", "sumo"])
@@ -70,16 +83,52 @@ def test_rewards_follow_the_paper():
     _, r_accel, *_ = env.step(np.array([1.0, 0.0]))
     _, r_brake, *_ = env.step(np.array([-1.0, 0.0]))
     assert (r_keep, r_accel, r_brake) == pytest.approx((-0.1, -0.1, -0.2))
-    # Driving straight at full throttle into the crowd of a dense map ends in a paid collision.
-    env = CrowdDrivingEnv({"mirror": "none", "peds": 200, "maps": ["cross-08"], "action": {"type": "Continuous"}})
-    env.reset(seed=1)
-    for _ in range(300):
-        _, r, term, trunc, info = env.step(np.array([1.0, 0.0]))
+
+
+
+def test_a_collision_is_paid_and_counted_once():
+    env = CrowdDrivingEnv({"mirror": "none", "peds": 5, "action": {"type": "Continuous"}})
+    env.reset(seed=0)
+    w = env.world
+    veh = w.vehicle
+    # A pedestrian under the middle of the car cannot leave its footprint within 0.1 s.
+    mid = (veh.front - veh.rear) / 2
+    w.crowd.pos[0] = (w.car.x + mid * np.cos(w.car.yaw), w.car.y + mid * np.sin(w.car.yaw))
+    _, r, term, trunc, info = env.step(np.array([1.0, 0.0]))
+    v = veh.max_accel * 0.1  # the car's speed after the first 0.1 s step, when the contact begins
+    assert r == pytest.approx(-0.1 - 1000.0 * (v * v + 0.5))
+    assert (term, trunc, info["outcome"], info["collisions"]) == (True, False, "collision", 1)
+
+
+class _FullThrottle:
+    """A planner that drives straight on at full throttle, at the env's 0.3 s decisions."""
+
+    name, decision_period = "full-throttle", 0.3
+
+    def reset(self, task):
+        self.accel = task.vehicle.max_accel
+
+    def act(self, obs):
+        return Command(0.0, self.accel)
+
+    def intended_path(self):
+        return None
+
+
+def test_env_and_drive_end_and_count_collisions_alike():
+    seed, peds, seconds = 1, 120, 12.0
+    env = CrowdDrivingEnv({"mirror": "none", "peds": peds, "maps": ["cross-08"], "duration": seconds,
+                           "terminate_on_collision": False, "action": {"type": "Continuous"}})
+    env.reset(seed=seed)
+    while True:
+        _, _, term, trunc, info = env.step(np.array([1.0, 0.0]))
         if term or trunc:
             break
-    assert info["outcome"] in ("collision", "left_map", "success")
-    if info["outcome"] == "collision":
-        assert r <= -0.1 - 1000 * 0.5
+    drive = run_drive(DriveConfig(map="cross-08", seed=seed, mirror="none", max_time=seconds,
+                                  crowd=CrowdConfig(n_peds=peds)), _FullThrottle())
+    assert drive.ped_collisions + drive.building_collisions >= 1  # the case is not vacuous
+    assert info["collisions"] == drive.ped_collisions + drive.building_collisions
+    assert (info["outcome"], info["time"]) == (drive.outcome, drive.time)
 
 
 def test_bad_config_is_one_clear_error():

@@ -9,8 +9,6 @@ Registered on ``import letsdrive_plugin.envs`` (or ``gymnasium.make("letsdrive_p
 """
 from __future__ import annotations
 
-MAX_EPISODE_STEPS = 360  # 120 s at 3 decisions per second
-
 ENVS = {
     "letsdrive/Map-v0": "letsdrive_plugin.envs.crowd_env:CrowdDrivingEnv",
     "letsdrive/Crossroad-v0": "letsdrive_plugin.envs.crowd_env:CrossroadEnv",
@@ -24,7 +22,7 @@ def register_envs() -> None:
 
     for env_id, entry_point in ENVS.items():
         if env_id not in registry:
-            register(id=env_id, entry_point=entry_point, max_episode_steps=MAX_EPISODE_STEPS)
+            register(id=env_id, entry_point=entry_point)  # the env truncates itself after ``duration`` s
 
 
 register_envs()

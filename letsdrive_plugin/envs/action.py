@@ -17,6 +17,7 @@ from gymnasium import spaces
 
 from ..driving.model import N_STEER, joint_command
 from ..physics.vehicle import VehicleParams
+from ..planners import Command
 from .factory import build
 
 
@@ -27,8 +28,8 @@ class ActionType:
     def space(self) -> spaces.Space:
         raise NotImplementedError
 
-    def command(self, action) -> tuple[float, float]:
-        """(steer rad, accel m/s^2) for ``action``."""
+    def command(self, action) -> Command:
+        """The car's command (steer rad, accel m/s^2) for ``action``."""
         raise NotImplementedError
 
 
@@ -36,18 +37,18 @@ class JointDiscreteAction(ActionType):
     def space(self) -> spaces.Space:
         return spaces.Discrete(3 * N_STEER)
 
-    def command(self, action) -> tuple[float, float]:
-        return joint_command(int(action), self.env.vehicle)
+    def command(self, action) -> Command:
+        return Command(*joint_command(int(action), self.env.vehicle))
 
 
 class ContinuousAction(ActionType):
     def space(self) -> spaces.Space:
         return spaces.Box(-1.0, 1.0, (2,), np.float32)
 
-    def command(self, action) -> tuple[float, float]:
+    def command(self, action) -> Command:
         veh: VehicleParams = self.env.vehicle
         acc, steer = np.clip(np.asarray(action, np.float64), -1.0, 1.0)
-        return float(steer * veh.max_steer), float(acc * veh.max_accel)
+        return Command(float(steer * veh.max_steer), float(acc * veh.max_accel))
 
 
 ACTIONS = {"JointDiscrete": JointDiscreteAction, "Continuous": ContinuousAction}

@@ -5,12 +5,14 @@ Configured like highway-env: :meth:`CrowdDrivingEnv.default_config` returns a pl
 actions are ``{"type": ...}`` dicts (:mod:`.observation`, :mod:`.action`).
 
 One env step is one decision: the command holds for ``simulation_frequency /
-policy_frequency`` simulator steps of 0.1 s (0.3 s by default, the paper's rate).  The reward is
-the paper's (:meth:`Rewards.of_step`): -0.1 per step, -0.1 for braking, and
--1000 (v^2 + 0.5) on a collision.  An episode terminates at the goal, on a collision (with
-``terminate_on_collision``) or when the car leaves the map, and is truncated after
-``duration`` s.  ``reset(seed=S)`` gives the drive ``letsdrive drive --seed S`` starts from (same
-start, goal and crowd); ``options={"map": name}`` picks the map of one episode.
+policy_frequency`` simulator steps of ``1 / simulation_frequency`` s (3 steps of 0.1 s by
+default, the paper's rate).  The reward is the paper's (:meth:`Rewards.of_step`): -0.1 per
+step, -0.1 for braking, and -1000 (v^2 + 0.5) on a collision's onset.  Episodes end as drives
+do (:class:`~letsdrive_plugin.sim.world.World`): terminated at the goal, on a collision (with
+``terminate_on_collision``) or when the car leaves the map, truncated after ``duration`` s;
+``info["collisions"]`` counts collisions as ``letsdrive drive`` does.  ``reset(seed=S)`` gives
+the drive ``letsdrive drive --seed S`` starts from (same start, goal and crowd);
+``options={"map": name}`` picks the map of one episode.
 
 Every env owns at most one SUMO simulation (libsumo allows one per process), so vectorise
 with ``gymnasium.vector.AsyncVectorEnv``: one process, one SUMO.
@@ -22,14 +24,14 @@ from dataclasses import fields
 
 import gymnasium as gym
 
-from sumo_scenarios import MapSpec, load_scenario, resolve_maps
+from sumo_scenarios import MapSpec, UserError, load_scenario, resolve_maps
 
 from ..driving.intended_path import IntendedPath
 from ..driving.model import Rewards
 from ..features.raster import History
 from ..physics.vehicle import VehicleParams
 from ..sim.crowd import CrowdConfig
-from ..sim.world import MIRRORS, World
+from ..sim.world import World, check_settings
 from .action import action_factory
 from .observation import observation_factory
 
@@ -75,10 +77,12 @@ class CrowdDrivingEnv(gym.Env):
         if unknown:
             raise ValueError(f"unknown config keys {sorted(unknown)}; known keys: {', '.join(sorted(self.config))}")
         cfg = {**self.config, **copy.deepcopy(config)}
-        if cfg["mirror"] not in MIRRORS:
-            raise ValueError(f"mirror must be one of {', '.join(MIRRORS)}, got {cfg['mirror']!r}")
-        if not cfg["simulation_frequency"] >= cfg["policy_frequency"] > 0 or cfg["duration"] <= 0:
-            raise ValueError("need simulation_frequency >= policy_frequency > 0 and duration > 0")
+        if not cfg["simulation_frequency"] >= cfg["policy_frequency"] > 0:
+            raise ValueError("need simulation_frequency >= policy_frequency > 0")
+        try:
+            check_settings(cfg["mirror"], 1.0 / cfg["simulation_frequency"], cfg["duration"], cfg["goal_tolerance"])
+        except UserError as exc:
+            raise ValueError(str(exc)) from None
         maps = cfg["maps"]
         self.map_specs: list[MapSpec] = resolve_maps(maps) if isinstance(maps, str) else \
             [s for m in maps for s in resolve_maps(m)]
@@ -91,7 +95,6 @@ class CrowdDrivingEnv(gym.Env):
         self.config = cfg
         self.sim_dt = 1.0 / cfg["simulation_frequency"]
         self.sim_steps = max(1, int(round(cfg["simulation_frequency"] / cfg["policy_frequency"])))
-        self.max_steps = int(round(cfg["duration"] * cfg["policy_frequency"]))
         self.observation_type = observation_factory(self, cfg["observation"])
         self.action_type = action_factory(self, cfg["action"])
         self.observation_space = self.observation_type.space()
@@ -107,15 +110,14 @@ class CrowdDrivingEnv(gym.Env):
         else:
             spec = self.map_specs[int(self.np_random.integers(len(self.map_specs)))]
         self.close()
+        cfg = self.config
         self.world = World(load_scenario(spec), drive_seed, self.crowd_config, vehicle=self.vehicle,
-                           mirror=self.config["mirror"], sim_dt=self.sim_dt)
+                           mirror=cfg["mirror"], sim_dt=self.sim_dt, max_time=cfg["duration"],
+                           goal_tolerance=cfg["goal_tolerance"], stop_on_collision=cfg["terminate_on_collision"])
         self.drive_seed = drive_seed
         self.intended = IntendedPath(self.world.scenario, self.vehicle, self.world.goal)
         self.history = History(self.observation_type.history_frames)
         self._observe_state()
-        self.steps = 0
-        self.collisions = 0
-        self._touching = False
         self._trail = [self.world.car.as_array()[:2]]
         return self.observation_type.observe(), self._info("running")
 
@@ -127,36 +129,25 @@ class CrowdDrivingEnv(gym.Env):
     def step(self, action):
         if self.world is None:
             raise RuntimeError("call reset() before step()")
-        steer, accel = self.action_type.command(action)
-        crash_speed, outcome = None, "running"
+        command = self.action_type.command(action)
+        crash_speed = None
         for _ in range(self.sim_steps):
-            contact = self.world.step(steer, accel)
-            if contact.any and not self._touching:
-                self.collisions += 1
-                crash_speed = self.world.car.v if crash_speed is None else crash_speed
-            self._touching = contact.any
-            if contact.any and self.config["terminate_on_collision"]:
-                outcome = "collision"
-            elif self.world.goal_distance() <= self.config["goal_tolerance"]:
-                outcome = "success"
-            elif self.world.off_map():
-                outcome = "left_map"
-            if outcome != "running":
+            outcome = self.world.advance(command)
+            if outcome.new_collision and crash_speed is None:
+                crash_speed = self.world.car.v
+            if outcome.done:
                 break
-        self.steps += 1
         self._trail.append(self.world.car.as_array()[:2])
         self._observe_state()
-        reward = self.rewards.of_step(accel, crash_speed)
-        terminated = outcome != "running"
-        truncated = not terminated and self.steps >= self.max_steps
-        if truncated:
-            outcome = "timeout"
-        return self.observation_type.observe(), float(reward), terminated, truncated, self._info(outcome)
+        reward = self.rewards.of_step(command.accel, crash_speed)
+        terminated = outcome.done and outcome.status != "timeout"
+        truncated = outcome.status == "timeout"
+        return self.observation_type.observe(), float(reward), terminated, truncated, self._info(outcome.status)
 
     def _info(self, outcome: str) -> dict:
         w = self.world
         return {"outcome": outcome, "time": w.time, "speed": w.car.v, "goal_distance": w.goal_distance(),
-                "collisions": self.collisions, "map": w.scenario.name, "seed": self.drive_seed}
+                "collisions": w.pedestrian_collisions + w.building_collisions, "map": w.scenario.name, "seed": self.drive_seed}
 
     def render(self):
         if self.render_mode != "rgb_array" or self.world is None:
@@ -167,7 +158,7 @@ class CrowdDrivingEnv(gym.Env):
         w = self.world
         if self._view is None or self._view.scenario is not w.scenario:
             self._view = TopDownView(w.scenario, self.vehicle, self.config["render_px_per_m"])
-        frame = Frame(w.time, w.car.as_array(), w.crowd.pos, w.crowd.intention, self._touching)
+        frame = Frame(w.time, w.car.as_array(), w.crowd.pos, w.crowd.intention, w.contact.any)
         return self._view.draw(frame, w.goal, self._trail, f"{w.scenario.name} seed {self.drive_seed}")
 
     def close(self) -> None:

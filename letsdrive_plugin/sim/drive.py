@@ -1,11 +1,10 @@
 """One seeded drive: a car, a planner and a PORCA crowd on a map, mirrored into SUMO.
 
-The world advances in 0.1 s steps (SUMO's step length).  The planner decides every
-``planner.decision_period`` seconds; its command holds in between.  A drive ends when the
-car's rear axle is within ``goal_tolerance`` of its goal (success), after ``max_time``
-(timeout), when the rear axle leaves the map square (left_map), or — only if
-``stop_on_collision`` — at the first collision.  As in the paper's tables, a collision is
-otherwise recorded and the drive goes on.
+The world advances in ``sim_dt`` steps (0.1 s by default, SUMO's step length too).  The
+planner decides every ``planner.decision_period`` seconds, rounded to whole steps; its command
+holds in between.  How a drive ends and what counts as a collision is the world's
+(:class:`~letsdrive_plugin.sim.world.World`): success, timeout, left_map, or, only with
+``stop_on_collision``, collision; otherwise a collision is recorded and the drive goes on.
 
 Decision times exclude the first decision, which also loads compiled code.
 
@@ -15,7 +14,6 @@ figure does not depend on the planner's decision rate.
 """
 from __future__ import annotations
 
-import math
 import time
 from dataclasses import dataclass, field, fields
 
@@ -27,7 +25,7 @@ from ..physics.porca import PorcaParams
 from ..physics.vehicle import VehicleParams
 from ..planners import Observation, Planner, make_planner
 from .crowd import CrowdConfig
-from .world import MIRRORS, World
+from .world import World, check_settings
 
 NEAR_RADIUS = 20.0  # m; "pedestrians near the car" in the drive statistics
 
@@ -57,10 +55,7 @@ class DriveConfig:
     vehicle: VehicleParams = field(default_factory=VehicleParams)
 
     def __post_init__(self):
-        if self.mirror not in MIRRORS:
-            raise UserError(f"mirror must be one of {', '.join(MIRRORS)}, got {self.mirror!r}")
-        if not (self.max_time > 0 and self.goal_tolerance > 0 and 0 < self.sim_dt <= 1):
-            raise UserError("max_time and goal_tolerance must be positive and sim_dt in (0, 1] s")
+        check_settings(self.mirror, self.sim_dt, self.max_time, self.goal_tolerance)
         if int(self.seed) != self.seed or self.seed < 0:
             raise UserError(f"seed must be a non-negative integer, got {self.seed!r}")
 
@@ -123,7 +118,8 @@ def run_drive(config: DriveConfig, planner: Planner | None = None) -> DriveResul
     """Run one drive.  ``planner`` overrides ``config.planner`` (its name is still recorded)."""
     scenario = load_scenario(config.map)
     planner = planner or make_planner(config.planner)
-    world = World(scenario, config.seed, config.crowd, config.porca, config.vehicle, config.mirror, config.sim_dt)
+    world = World(scenario, config.seed, config.crowd, config.porca, config.vehicle, config.mirror, config.sim_dt,
+                  config.max_time, config.goal_tolerance, config.stop_on_collision)
     try:
         planner.reset(world.task())
         return _loop(config, world, planner)
@@ -133,18 +129,15 @@ def run_drive(config: DriveConfig, planner: Planner | None = None) -> DriveResul
 
 def _loop(config: DriveConfig, world: World, planner: Planner) -> DriveResult:
     steps_per_decision = max(1, int(round(planner.decision_period / config.sim_dt)))
-    max_steps = int(round(config.max_time / config.sim_dt))
     car, crowd = world.car, world.crowd
     decision_ms: list[float] = []
     near_counts: list[int] = []
     braking = False
-    decelerations = ped_hits = building_hits = 0
-    was_ped, was_building = False, False
-    path_length = 0.0
+    decelerations = 0
     frames: list[Frame] = []
     log: list[Decision] = []
-    outcome = "timeout"
-    for step in range(max_steps):
+    step, outcome = 0, None
+    while outcome is None or not outcome.done:
         if step % steps_per_decision == 0:
             obs = world.observation()
             t0 = time.perf_counter()
@@ -156,35 +149,22 @@ def _loop(config: DriveConfig, world: World, planner: Planner) -> DriveResult:
             near_counts.append(int(np.sum(np.hypot(*(crowd.pos - car.as_array()[:2]).T) < NEAR_RADIUS)))
             if config.log_decisions:
                 log.append(Decision(obs, command.steer, command.accel, planner.intended_path()))
-        x0, y0 = car.x, car.y
-        contact = world.step(command.steer, command.accel)
-        path_length += math.hypot(car.x - x0, car.y - y0)
-        ped_onset, building_onset = contact.pedestrian and not was_ped, contact.building and not was_building
-        ped_hits += int(ped_onset)
-        building_hits += int(building_onset)
-        was_ped, was_building = contact.pedestrian, contact.building
-        if log and (ped_onset or building_onset) and log[-1].crash_speed is None:
+        outcome = world.advance(command)
+        step += 1
+        if log and outcome.new_collision and log[-1].crash_speed is None:
             log[-1].crash_speed = car.v
         if config.record:
-            frames.append(Frame(world.time, car.as_array(), crowd.pos.copy(), crowd.intention.copy(), contact.any))
-        if contact.any and config.stop_on_collision:
-            outcome = "collision"
-            break
-        if world.goal_distance() <= config.goal_tolerance:
-            outcome = "success"
-            break
-        if world.off_map():
-            outcome = "left_map"
-            break
+            frames.append(Frame(world.time, car.as_array(), crowd.pos.copy(), crowd.intention.copy(), outcome.contact.any))
     t = round(world.time, 6)
     # The first decision also loads the planner's compiled code; it is not a planning time.
     ms = np.asarray(decision_ms[1:] or decision_ms)
+    ped_hits, building_hits = world.pedestrian_collisions, world.building_collisions
     return DriveResult(
-        map=world.scenario.name, planner=planner.name, seed=config.seed, outcome=outcome,
-        success=outcome == "success", collision=ped_hits + building_hits > 0,
+        map=world.scenario.name, planner=planner.name, seed=config.seed, outcome=outcome.status,
+        success=outcome.status == "success", collision=ped_hits + building_hits > 0,
         ped_collisions=ped_hits, building_collisions=building_hits, time=t,
-        time_to_goal=t if outcome == "success" else None, decelerations=decelerations,
+        time_to_goal=t if outcome.status == "success" else None, decelerations=decelerations,
         decisions=len(ms), decision_ms_mean=float(ms.mean()), decision_ms_p95=float(np.percentile(ms, 95)),
-        path_length=float(path_length), mean_peds_near=float(np.mean(near_counts)),
+        path_length=float(world.path_length), mean_peds_near=float(np.mean(near_counts)),
         start_arm=world.start_arm, goal_arm=world.goal_arm, frames=frames, log=log,
     )

@@ -1,9 +1,16 @@
 """The simulated world of one drive: a map, the car, a PORCA crowd and, optionally, SUMO.
 
-Our state is the source of truth; :meth:`World.step` advances it by one simulator step
-(``sim_dt``, SUMO's 0.1 s) under a held command and mirrors it into SUMO.  The drive loop
-(:mod:`letsdrive_plugin.sim.drive`) and the gymnasium env (:mod:`letsdrive_plugin.envs`) both run
-on it, so an env episode with seed S starts exactly like ``letsdrive drive --seed S``.
+Our state is the source of truth; :meth:`World.advance` moves it by one simulator step
+(``sim_dt`` s, the one step length everything here takes: crowd, car and SUMO) under a held
+command, mirrors it into SUMO and says how the drive stands (:class:`StepOutcome`).  The drive
+loop (:mod:`letsdrive_plugin.sim.drive`) and the gymnasium env (:mod:`letsdrive_plugin.envs`)
+both run on it, so they end drives and count collisions alike, and an env episode with seed S
+starts exactly like ``letsdrive drive --seed S``.
+
+A drive ends when the car's rear axle is within ``goal_tolerance`` of its goal ("success"),
+when it leaves the map square ("left_map"), at ``max_time`` ("timeout"), or — only with
+``stop_on_collision`` — while the car touches a pedestrian or a building ("collision").
+Otherwise a collision is counted at its onset and the drive goes on, as in the paper's tables.
 """
 from __future__ import annotations
 
@@ -18,10 +25,11 @@ from sumo_scenarios.scenario import RASTER_RES
 from ..physics.collision import car_discs, hits_building, pedestrians_hit
 from ..physics.porca import PorcaParams
 from ..physics.vehicle import CarState, VehicleParams
-from ..planners import Observation, Task
+from ..planners import Command, Observation, Task
 from .crowd import Crowd, CrowdConfig
 
 MIRRORS = ("sumo", "none")
+RUNNING = "running"
 MIN_COLLISION_SPEED = 1e-3  # m/s; a pedestrian walking into a standing car is not counted (authors' rule)
 
 
@@ -38,6 +46,35 @@ class Contact:
         return self.pedestrian or self.building
 
 
+@dataclass(frozen=True)
+class StepOutcome:
+    """One world step's result: what touches the car after the move (``contact``), which
+    collisions began on this step (a contact that was not there the step before), and the
+    drive's ``status``: "running", or how it ended ("success", "collision", "left_map",
+    "timeout")."""
+
+    contact: Contact
+    new_pedestrian: bool
+    new_building: bool
+    status: str
+
+    @property
+    def new_collision(self) -> bool:
+        return self.new_pedestrian or self.new_building
+
+    @property
+    def done(self) -> bool:
+        return self.status != RUNNING
+
+
+def check_settings(mirror: str, sim_dt: float, max_time: float, goal_tolerance: float) -> None:
+    """Raise a :class:`UserError` naming the first bad world setting."""
+    if mirror not in MIRRORS:
+        raise UserError(f"mirror must be one of {', '.join(MIRRORS)}, got {mirror!r}")
+    if not (max_time > 0 and goal_tolerance > 0 and 0 < sim_dt <= 1):
+        raise UserError("max_time and goal_tolerance must be positive and sim_dt in (0, 1] s")
+
+
 def choose_start_goal(scenario: Scenario, rng: np.random.Generator) -> tuple[int, int, np.ndarray]:
     """A start arm, a different goal arm and the start pose (x, y, yaw), yaw jittered by up
     to 10 degrees as the paper randomises the car's initial direction."""
@@ -51,14 +88,18 @@ def choose_start_goal(scenario: Scenario, rng: np.random.Generator) -> tuple[int
 
 class World:
     """One seeded drive's world.  ``seed`` fixes the start, the goal, the crowd and the seed
-    handed to the planner (:meth:`task`); ``mirror`` is "sumo" (libsumo) or "none"."""
+    handed to the planner (:meth:`task`); ``mirror`` is "sumo" (libsumo) or "none".  Times in
+    s, distances in m.  Counters: ``pedestrian_collisions``, ``building_collisions`` (onsets)
+    and ``path_length`` (m the rear axle travelled)."""
 
     def __init__(self, scenario: Scenario, seed: int, crowd: CrowdConfig = CrowdConfig(),
                  porca: PorcaParams = PorcaParams(), vehicle: VehicleParams = VehicleParams(),
-                 mirror: str = "sumo", sim_dt: float = 0.1):
-        if mirror not in MIRRORS:
-            raise UserError(f"mirror must be one of {', '.join(MIRRORS)}, got {mirror!r}")
+                 mirror: str = "sumo", sim_dt: float = 0.1, max_time: float = 120.0, goal_tolerance: float = 2.0,
+                 stop_on_collision: bool = False):
+        check_settings(mirror, sim_dt, max_time, goal_tolerance)
         self.scenario, self.vehicle, self.porca, self.sim_dt = scenario, vehicle, porca, sim_dt
+        self.goal_tolerance, self.stop_on_collision = goal_tolerance, stop_on_collision
+        self.max_steps = int(round(max_time / sim_dt))
         seeds = np.random.SeedSequence(seed).spawn(3)
         self.start_arm, self.goal_arm, pose = choose_start_goal(scenario, np.random.default_rng(seeds[0]))
         self.planner_seed = int(seeds[2].generate_state(1)[0])
@@ -68,12 +109,15 @@ class World:
         disc_pos, _, _ = car_discs(self.car.x, self.car.y, self.car.yaw, self.car.v, self.offsets, self.radii)
         self.crowd = Crowd(scenario, np.random.default_rng(seeds[1]), crowd, porca, keep_clear=disc_pos)
         self.steps = 0
+        self.contact = Contact(False, False)
+        self.pedestrian_collisions = self.building_collisions = 0
+        self.path_length = 0.0
         self.mirror = None
         if mirror == "sumo":
             from .sumo_bridge import SumoMirror  # libsumo loads only when mirroring
 
             self.mirror = SumoMirror(scenario.sumocfg, crowd.n_peds, seed, vehicle.front, vehicle.rear,
-                                     2 * vehicle.half_width)
+                                     2 * vehicle.half_width, step_length=sim_dt)
 
     def task(self) -> Task:
         """What a planner is told before the drive."""
@@ -89,22 +133,38 @@ class World:
         return Observation(self.time, self.car.as_array(), self.crowd.pos.copy(), self.crowd.vel.copy(),
                            self.goal.copy())
 
-    def step(self, steer: float, accel: float) -> Contact:
+    def advance(self, command: Command) -> StepOutcome:
         """Advance ``sim_dt`` s: the crowd reacts to the car where it is, then the car moves
-        under (steer rad, accel m/s^2); returns the contacts after the move."""
+        under ``command``; returns the contacts after the move and the drive's status."""
         car, veh = self.car, self.vehicle
+        x0, y0 = car.x, car.y
         disc_pos, disc_vel, _ = car_discs(car.x, car.y, car.yaw, car.v, self.offsets, self.radii)
         self.crowd.step(self.sim_dt, disc_pos, disc_vel, self.radii)
-        car.step(steer, accel, self.sim_dt, veh)
+        car.step(command.steer, command.accel, self.sim_dt, veh)
         if self.mirror is not None:
             self.mirror.push(car.x, car.y, car.yaw, self.crowd.pos)
         self.steps += 1
+        self.path_length += math.hypot(car.x - x0, car.y - y0)
         hit_ped = car.v > MIN_COLLISION_SPEED and len(
             pedestrians_hit(car.x, car.y, car.yaw, veh.front, veh.rear, veh.half_width, self.crowd.pos,
                             self.porca.radius)) > 0
         hit_building = hits_building(car.x, car.y, car.yaw, veh.front, veh.rear, veh.half_width,
                                      self.scenario.clearance, self.scenario.half, RASTER_RES)
-        return Contact(bool(hit_ped), bool(hit_building))
+        before, contact = self.contact, Contact(bool(hit_ped), bool(hit_building))
+        self.contact = contact
+        new_ped, new_building = contact.pedestrian and not before.pedestrian, contact.building and not before.building
+        self.pedestrian_collisions += int(new_ped)
+        self.building_collisions += int(new_building)
+        return StepOutcome(contact, new_ped, new_building, self._status())
+
+    def _status(self) -> str:
+        if self.contact.any and self.stop_on_collision:
+            return "collision"
+        if self.goal_distance() <= self.goal_tolerance:
+            return "success"
+        if self.off_map():
+            return "left_map"
+        return "timeout" if self.steps >= self.max_steps else RUNNING
 
     def goal_distance(self) -> float:
         """m from the car's rear axle to its goal."""
