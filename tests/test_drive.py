@@ -3,8 +3,10 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from letsdrive_plugin.sim.crowd import CrowdConfig
+from letsdrive_plugin.planners import Command
+from letsdrive_plugin.sim.crowd import CrowdConfig, preferred_velocities
 from letsdrive_plugin.sim.drive import DriveConfig, run_drive
+from letsdrive_plugin.sim.world import World
 from sumo_scenarios import UserError, load_scenario
 
 SHORT = DriveConfig(map="t-12", seed=3, max_time=25.0, mirror="none")
@@ -59,3 +61,28 @@ def test_bad_drive_settings_are_rejected():
         DriveConfig(seed=-1)
     with pytest.raises(UserError, match="unknown planner"):
         run_drive(replace(SHORT, planner="magic"))
+
+
+@pytest.mark.parametrize("dt", [0.05, 0.2])
+def test_every_step_length_comes_from_sim_dt(dt):
+    base = run_drive(replace(SHORT, max_time=6.0))
+    result = run_drive(replace(SHORT, max_time=6.0, sim_dt=dt, mirror="sumo"))
+    assert result.time == pytest.approx(6.0) and result.outcome == "timeout"
+    # The same car and crowd at another step length: about the same progress in 6 s.
+    assert result.path_length == pytest.approx(base.path_length, rel=0.1)
+    world = World(load_scenario("t-12"), 3, mirror="sumo", sim_dt=dt)
+    try:
+        for _ in range(7):
+            world.advance(Command(0.0, 1.0))
+        # SUMO's clock runs one step ahead: the mirror steps once to insert the car and persons.
+        assert world.mirror.time - dt == pytest.approx(7 * dt) == world.time
+    finally:
+        world.close()
+
+
+def test_walkers_slow_down_to_reach_a_target_within_one_step():
+    pos, targets = np.array([[0.0, 0.0], [0.0, 0.0]]), np.array([[0.1, 0.0], [5.0, 0.0]])
+    pref = np.zeros((2, 2))
+    for dt in (0.05, 0.2):
+        preferred_velocities(pos, targets, np.array([True, True]), 1.2, dt, pref)
+        assert pref[0] == pytest.approx([min(1.2, 0.1 / dt), 0.0]) and pref[1] == pytest.approx([1.2, 0.0])

@@ -153,3 +153,14 @@ def test_async_vector_env_runs_one_sumo_per_worker():
         assert not np.array_equal(obs[0], obs[1])  # different seeds, different drives
     finally:
         envs.close()
+
+
+@pytest.mark.parametrize("hz", [20, 5])  # simulation steps of 0.05 s and 0.2 s
+def test_env_runs_at_other_simulation_steps(hz):
+    env = CrowdDrivingEnv({"mirror": "sumo", "simulation_frequency": hz, "policy_frequency": 5})
+    env.reset(seed=2)
+    for n in range(1, 6):
+        _, _, term, trunc, info = env.step(env.action_space.sample())
+        assert not (term or trunc)
+    assert info["time"] == pytest.approx(n * 0.2) == env.world.mirror.time - 1.0 / hz  # SUMO: one insertion step
+    env.close()

@@ -51,13 +51,14 @@ class CrowdConfig:
 
 
 @njit(cache=True)
-def preferred_velocities(pos, targets, walking, speed, pref):
-    """pref[i] = speed * unit(targets[i] - pos[i]) for walkers, 0 for the others (in place)."""
+def preferred_velocities(pos, targets, walking, speed, dt, pref):
+    """pref[i] = speed * unit(targets[i] - pos[i]) for walkers, 0 for the others (in place);
+    slower where the target is less than one ``dt`` s step away, so nobody overshoots it."""
     for i in range(pos.shape[0]):
         dx, dy = targets[i, 0] - pos[i, 0], targets[i, 1] - pos[i, 1]
         d = math.sqrt(dx * dx + dy * dy)
         if walking[i] and d > 1e-6:
-            s = min(speed, d / 0.1)
+            s = min(speed, d / dt)
             pref[i, 0], pref[i, 1] = s * dx / d, s * dy / d
         else:
             pref[i, 0], pref[i, 1] = 0.0, 0.0
@@ -160,7 +161,7 @@ class Crowd:
         """Advance the crowd by ``dt`` s around the car given as discs (C, 2), (C, 2), (C,)."""
         if self._update_intentions(disc_pos) or self.time >= self._next_route:
             self._reroute()
-        preferred_velocities(self.pos, self.targets, self.intention != self.stop, self.params.pref_speed, self.pref)
+        preferred_velocities(self.pos, self.targets, self.intention != self.stop, self.params.pref_speed, dt, self.pref)
         # A tiny perturbation breaks ORCA's symmetric deadlocks (as RVO2's Blocks example does).
         pref = self.pref + self.rng.uniform(-1e-4, 1e-4, self.pref.shape)
         crowd_step(self.pos, self.vel, pref, self.patience, len(self.pos), disc_pos, disc_vel, disc_r,
