@@ -48,7 +48,7 @@ def bench_porca(agents: int, steps: int = 200, repeats: int = 7, map_name: str =
     for _ in range(20):  # warm-up: compile and let the crowd start walking
         crowd.step(0.1, disc_pos, disc_vel, radii)
     args = (crowd.pos, crowd.vel, crowd.pref, crowd.patience, agents, disc_pos, disc_vel, radii,
-            *crowd.obstacles, crowd.cfg, 0.1)
+            sc.obstacles, crowd.cfg, 0.1)
     snapshot = [a.copy() if isinstance(a, np.ndarray) else a for a in args]
     times = []
     for _ in range(repeats):

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import cached_property, lru_cache
 from pathlib import Path
 
 import cv2
@@ -19,6 +19,7 @@ from shapely.ops import unary_union
 
 from .catalog import get_map
 from .errors import NetworkError
+from .geometry import ClearanceGrid, Obstacles, Roadmap, polygon_obstacles
 from .netbuild import build_network
 from .spec import MapSpec, arm_polyline, ray_to_boundary
 from .visibility import segment_clear
@@ -42,6 +43,9 @@ class Scenario:
         cell (r, c) covers x = -half + (c + 0.5) * res, y = half - (r + 0.5) * res.
     waypoints: (M, 2) nodes of a coarse roadmap (centre, via points, then the G pedestrian
         goals, then the A ego goals) and ``waypoint_dist`` (M, M) shortest road distances.
+
+    The compiled code takes these as bundles built once per map: :attr:`grid`,
+    :attr:`roadmap` and :attr:`obstacles` (:mod:`sumo_scenarios.geometry`).
     """
 
     spec: MapSpec
@@ -58,6 +62,18 @@ class Scenario:
     @property
     def name(self) -> str:
         return self.spec.name
+
+    @cached_property
+    def grid(self) -> ClearanceGrid:
+        return ClearanceGrid(self.clearance, float(self.half), RASTER_RES)
+
+    @cached_property
+    def roadmap(self) -> Roadmap:
+        return Roadmap(self.waypoints, self.waypoint_dist)
+
+    @cached_property
+    def obstacles(self) -> Obstacles:
+        return polygon_obstacles(self.buildings)
 
     @property
     def net_file(self) -> Path:
@@ -174,11 +190,12 @@ def _roadmap(spec: MapSpec, clearance: np.ndarray, targets: np.ndarray) -> tuple
     """Visibility graph over the junction centre, via points and ``targets`` (goals last)."""
     pts = np.asarray([spec.center, *[p for a in spec.arms for p in a.via], *map(tuple, targets)], np.float64)
     m = len(pts)
+    grid = ClearanceGrid(clearance, float(spec.half), RASTER_RES)
     dist = np.full((m, m), np.inf)
     for i in range(m):
         dist[i, i] = 0.0
         for j in range(i + 1, m):
-            if segment_clear(clearance, spec.half, RASTER_RES, pts[i, 0], pts[i, 1], pts[j, 0], pts[j, 1], 0.3):
+            if segment_clear(grid, pts[i, 0], pts[i, 1], pts[j, 0], pts[j, 1], 0.3):
                 dist[i, j] = dist[j, i] = float(np.hypot(*(pts[i] - pts[j])))
     for k in range(m):  # Floyd-Warshall; m is a few dozen
         dist = np.minimum(dist, dist[:, k : k + 1] + dist[k : k + 1, :])

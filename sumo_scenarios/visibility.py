@@ -13,8 +13,10 @@ from numba import njit
 
 
 @njit(cache=True)
-def clearance_lookup(clearance: np.ndarray, half: float, res: float, x: float, y: float) -> float:
-    """Clearance (m) of the cell holding (x, y); points off the raster clamp to its edge."""
+def clearance_lookup(grid, x: float, y: float) -> float:
+    """Clearance (m) of the :class:`~.geometry.ClearanceGrid` cell holding (x, y); points off
+    the raster clamp to its edge."""
+    clearance, half, res = grid
     n = clearance.shape[0]
     c = min(max(int((x + half) / res), 0), n - 1)
     r = min(max(int((half - y) / res), 0), n - 1)
@@ -22,27 +24,29 @@ def clearance_lookup(clearance: np.ndarray, half: float, res: float, x: float, y
 
 
 @njit(cache=True)
-def segment_clear(clearance, half, res, x0, y0, x1, y1, min_clear) -> bool:
+def segment_clear(grid, x0, y0, x1, y1, min_clear) -> bool:
     """True if every point of the segment (x0, y0)-(x1, y1) keeps ``min_clear`` m from buildings."""
     length = math.hypot(x1 - x0, y1 - y0)
-    n = int(length / (2 * res)) + 1
+    n = int(length / (2 * grid.res)) + 1
     for k in range(n + 1):
         t = k / n
-        if clearance_lookup(clearance, half, res, x0 + t * (x1 - x0), y0 + t * (y1 - y0)) < min_clear:
+        if clearance_lookup(grid, x0 + t * (x1 - x0), y0 + t * (y1 - y0)) < min_clear:
             return False
     return True
 
 
 @njit(cache=True)
-def route_target(clearance, half, res, x, y, goal_node, waypoints, waypoint_dist, min_clear):
-    """The point an agent at (x, y) should head for to reach roadmap node ``goal_node``."""
+def route_target(grid, roadmap, x, y, goal_node, min_clear):
+    """The point an agent at (x, y) should head for to reach node ``goal_node`` of the
+    :class:`~.geometry.Roadmap`, keeping ``min_clear`` m from buildings."""
+    waypoints, waypoint_dist = roadmap
     gx, gy = waypoints[goal_node, 0], waypoints[goal_node, 1]
-    if segment_clear(clearance, half, res, x, y, gx, gy, min_clear):
+    if segment_clear(grid, x, y, gx, gy, min_clear):
         return gx, gy
     best, bx, by = np.inf, gx, gy
     for k in range(waypoints.shape[0]):
         wx, wy = waypoints[k, 0], waypoints[k, 1]
         d = math.hypot(wx - x, wy - y) + waypoint_dist[k, goal_node]
-        if d < best and d - waypoint_dist[k, goal_node] > 0.5 and segment_clear(clearance, half, res, x, y, wx, wy, min_clear):
+        if d < best and d - waypoint_dist[k, goal_node] > 0.5 and segment_clear(grid, x, y, wx, wy, min_clear):
             best, bx, by = d, wx, wy
     return bx, by

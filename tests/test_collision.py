@@ -8,7 +8,6 @@ from letsdrive_plugin.physics.collision import (
     pedestrians_hit,
 )
 from sumo_scenarios import load_scenario
-from sumo_scenarios.scenario import RASTER_RES
 
 F, R, W = 3.6, 0.8, 0.95
 
@@ -28,7 +27,7 @@ def test_pedestrian_discs_against_the_oriented_footprint():
 
 def test_footprint_against_buildings():
     sc = load_scenario("cross-10")
-    args = (F, R, W, sc.clearance, sc.half, RASTER_RES)
+    args = (F, R, W, sc.grid)
     assert not hits_building(0.0, 0.0, 0.3, *args)  # junction centre
     assert not hits_building(-15.0, -2.5, 0.0, *args)  # in the west arm, along the road
     assert not hits_building(-15.0, -2.5, math.pi / 2, *args)  # across the 10 m road the 4.4 m car fits ...

@@ -10,9 +10,9 @@ from letsdrive_plugin.physics.orca import (
     linear_program2,
     linear_program3,
     obstacle_lines,
-    polygon_obstacles,
     solve_velocity,
 )
+from sumo_scenarios.geometry import polygon_obstacles
 
 TAU, DT = 2.5, 0.1
 
@@ -22,7 +22,7 @@ def orca_velocity(p, v, pref, neighbours, vmax=2.5, r=0.25, share=0.5, w=0.0, ob
     lines = np.zeros((64, 4))
     n = 0
     if obstacles is not None:
-        n = obstacle_lines(p[0], p[1], v[0], v[1], r, vmax, TAU, *obstacles, lines, 0)
+        n = obstacle_lines(p[0], p[1], v[0], v[1], r, vmax, TAU, obstacles, lines, 0)
     n_hard = n
     for q, u in neighbours:
         agent_line(v[0], v[1], q[0] - p[0], q[1] - p[1], v[0] - u[0], v[1] - u[1], 2 * r, 1 / TAU, 1 / DT, share, lines[n])

@@ -4,18 +4,13 @@ import math
 import numpy as np
 import pytest
 
+from letsdrive_plugin.driving.actions import ACC, CUR, DEC
 from letsdrive_plugin.driving.belief import CrowdBelief
 from letsdrive_plugin.driving.hybrid_astar import plan_path
-from letsdrive_plugin.driving.model import (
-    ACC,
-    CAR_COLS,
-    CUR,
-    DEC,
-    PED_COLS,
-    CrowdDrivingPOMDP,
-    ModelParams,
-    Rewards,
-)
+from letsdrive_plugin.driving.layout import CAR_COLS, PED_COLS
+from letsdrive_plugin.driving.model import CrowdDrivingPOMDP
+from letsdrive_plugin.driving.params import ModelParams
+from letsdrive_plugin.driving.rewards import Rewards
 from letsdrive_plugin.physics.vehicle import VehicleParams
 from letsdrive_plugin.planners import Observation, Task, make_planner
 from sumo_scenarios import load_scenario
@@ -99,7 +94,6 @@ def test_standing_pedestrians_are_believed_to_stop():
 @pytest.mark.parametrize("name", ["cross-08", "t-08", "y-12", "test-curved-skew"])
 def test_hybrid_astar_paths_are_collision_free_and_feasible(name):
     from letsdrive_plugin.physics.collision import hits_building
-    from sumo_scenarios.scenario import RASTER_RES
 
     sc = load_scenario(name)
     for a in range(len(sc.ego_starts)):
@@ -108,7 +102,7 @@ def test_hybrid_astar_paths_are_collision_free_and_feasible(name):
         assert np.hypot(*(path[-1, :2] - sc.ego_goals[b])) <= 1.0
         assert np.allclose(path[0], sc.ego_starts[a])
         for x, y, yaw in path:
-            assert not hits_building(x, y, yaw, VEH.front, VEH.rear, VEH.half_width, sc.clearance, sc.half, RASTER_RES)
+            assert not hits_building(x, y, yaw, VEH.front, VEH.rear, VEH.half_width, sc.grid)
         seg = np.hypot(*np.diff(path[:, :2], axis=0).T)
         dyaw = np.abs((np.diff(path[:, 2]) + np.pi) % (2 * np.pi) - np.pi)
         # Curvature never beyond the steering limit: |dyaw| <= ds tan(35 deg) / L.

@@ -3,8 +3,9 @@ import math
 import numpy as np
 import pytest
 
-from letsdrive_plugin.physics.orca import agent_line, polygon_obstacles
+from letsdrive_plugin.physics.orca import agent_line
 from letsdrive_plugin.physics.porca import PorcaParams, crowd_step, pedestrian_share
+from sumo_scenarios.geometry import polygon_obstacles
 
 NO_OBSTACLES = polygon_obstacles([])
 
@@ -35,7 +36,7 @@ def step_one(ped, vel, pref, params, car_x, car_v, steps=1):
     pos, velo, patience = np.array([ped], float), np.array([vel], float), np.ones(1)
     for _ in range(steps):
         dp, dv, dr = car_discs_at(car_x, car_v)
-        crowd_step(pos, velo, np.array([pref], float), patience, 1, dp, dv, dr, *NO_OBSTACLES, params.as_array(), 0.1)
+        crowd_step(pos, velo, np.array([pref], float), patience, 1, dp, dv, dr, NO_OBSTACLES, params.as_array(), 0.1)
         car_x += car_v * 0.1
     return pos[0], velo[0]
 

@@ -95,7 +95,7 @@ def test_one_function_serves_batches_and_the_tracked_history(raster):
 def test_a_search_particle_draws_like_the_world_it_came_from():
     """The tree's history (particle rows of a node and its ancestors) and the simulator's give
     the same image when they hold the same car and pedestrians."""
-    from letsdrive_plugin.driving.model import CAR_COLS, PED_COLS, state_history
+    from letsdrive_plugin.driving.layout import CAR_COLS, PED_COLS, state_history
 
     sc = load_scenario("cross-10")
     raster = HistoryRaster(sc)

@@ -43,7 +43,7 @@ from pathlib import Path
 
 import numpy as np
 
-from letsdrive_plugin.driving.model import Rewards
+from letsdrive_plugin.driving.rewards import Rewards
 from letsdrive_plugin.features.raster import (
     HistoryLayout,
     HistoryRaster,

@@ -18,14 +18,23 @@ import numpy as np
 from numba import njit
 
 from sumo_scenarios import Scenario
-from sumo_scenarios.scenario import RASTER_RES
 from sumo_scenarios.visibility import route_target
 
 from ..physics.collision import car_discs
-from ..physics.orca import polygon_obstacles
 from ..physics.porca import PorcaParams, pedestrian_responses
 from ..physics.vehicle import VehicleParams
-from .model import CAR_COLS, PED_COLS
+from .layout import (
+    ATTENTIVE,
+    CAR_COLS,
+    DISTRACTED,
+    PED_INTENTION,
+    PED_MODE,
+    PED_SPEED,
+    PED_X,
+    PED_Y,
+    empty_states,
+    ped_base,
+)
 
 
 @dataclass(frozen=True)
@@ -45,12 +54,12 @@ class BeliefParams:
 
 
 @njit(cache=True)
-def _walking_directions(pos, goal_nodes, clearance, half, res, waypoints, wdist, min_clear):
+def _walking_directions(pos, goal_nodes, grid, roadmap, min_clear):
     """(N, G, 2) unit vectors from each pedestrian toward each goal along the roadmap."""
     out = np.zeros((pos.shape[0], goal_nodes.shape[0], 2))
     for i in range(pos.shape[0]):
         for g in range(goal_nodes.shape[0]):
-            tx, ty = route_target(clearance, half, res, pos[i, 0], pos[i, 1], goal_nodes[g], waypoints, wdist, min_clear)
+            tx, ty = route_target(grid, roadmap, pos[i, 0], pos[i, 1], goal_nodes[g], min_clear)
             dx, dy = tx - pos[i, 0], ty - pos[i, 1]
             d = math.hypot(dx, dy)
             if d > 1e-9:
@@ -63,21 +72,20 @@ def _normal_pdf(x, sigma: float):
 
 
 class CrowdBelief:
-    """probs: (N, G + 1, 2) joint probabilities of (intention, mode) per world pedestrian."""
+    """probs: (N, G + 1, 2) joint probabilities of (intention, mode) per world pedestrian,
+    modes indexed as in :mod:`.layout` (ATTENTIVE, DISTRACTED)."""
 
     def __init__(self, scenario: Scenario, porca: PorcaParams = PorcaParams(), vehicle: VehicleParams = VehicleParams(),
                  params: BeliefParams = BeliefParams()):
         self.scenario, self.porca, self.vehicle, self.params = scenario, porca, vehicle, params
         self.cfg = porca.as_array()
-        self.obstacles = polygon_obstacles(scenario.buildings)
         self.goal_nodes = np.array([scenario.goal_node(g) for g in range(len(scenario.ped_goals))], np.int64)
         self.n_int = scenario.n_intentions
         self.probs = None
 
     def directions(self, pos: np.ndarray) -> np.ndarray:
         sc = self.scenario
-        return _walking_directions(pos, self.goal_nodes, sc.clearance, sc.half, RASTER_RES, sc.waypoints,
-                                   sc.waypoint_dist, self.porca.radius + 0.1)
+        return _walking_directions(pos, self.goal_nodes, sc.grid, sc.roadmap, self.porca.radius + 0.1)
 
     def _reset(self, idx) -> None:
         self.probs[idx] = 1.0 / (2 * self.n_int)
@@ -107,9 +115,9 @@ class CrowdBelief:
         for row, i in enumerate(near):
             prefs = dirs[row] * walk
             attentive = pedestrian_responses(i, prefs, pos0, vel0, patience, len(pos0), disc_pos, disc_vel, disc_r,
-                                             *self.obstacles, self.cfg, dt) * dt
+                                             self.scenario.obstacles, self.cfg, dt) * dt
             lik = np.empty((self.n_int, 2))
-            for m, expected in enumerate((attentive, prefs * dt)):
+            for m, expected in ((ATTENTIVE, attentive), (DISTRACTED, prefs * dt)):
                 e_len = np.hypot(expected[:, 0], expected[:, 1])
                 ang = np.arctan2(disp[i, 1], disp[i, 0]) - np.arctan2(expected[:, 1], expected[:, 0])
                 ang = np.abs((ang + np.pi) % (2 * np.pi) - np.pi) if moved[i] > 1e-6 else np.pi
@@ -126,18 +134,17 @@ class CrowdBelief:
         _, _, pos, _ = self.prev
         dist = np.hypot(*(pos - car_row[:2]).T)
         order = [i for i in np.argsort(dist, kind="stable") if dist[i] < self.params.range][:n_slots]
-        states = np.zeros((k, CAR_COLS + PED_COLS * n_slots))
+        states = empty_states(k, n_slots)
         states[:, :CAR_COLS] = car_row
-        states[:, CAR_COLS + 3::PED_COLS] = -1.0  # empty slots
         dirs = np.zeros((n_slots, len(self.goal_nodes), 2))
         if order:
             dirs[:len(order)] = self.directions(pos[order])
         for j, i in enumerate(order):
-            b = CAR_COLS + PED_COLS * j
+            b = ped_base(j)
             flat = self.probs[i].ravel()
             draws = rng.choice(len(flat), size=k, p=flat / flat.sum())
-            states[:, b], states[:, b + 1] = pos[i]
-            states[:, b + 2] = max(self.speed[i], self.params.min_walking_speed)
-            states[:, b + 3] = draws // 2
-            states[:, b + 4] = draws % 2
+            states[:, b + PED_X], states[:, b + PED_Y] = pos[i]
+            states[:, b + PED_SPEED] = max(self.speed[i], self.params.min_walking_speed)
+            states[:, b + PED_INTENTION] = draws // 2  # probs are (intention, mode) pairs, flattened
+            states[:, b + PED_MODE] = draws % 2
         return states, dirs

@@ -19,7 +19,6 @@ import numpy as np
 from numba import njit
 
 from sumo_scenarios import Scenario, UserError
-from sumo_scenarios.scenario import RASTER_RES
 from sumo_scenarios.visibility import clearance_lookup
 
 from ..physics.vehicle import VehicleParams, bicycle_step
@@ -49,15 +48,16 @@ class NoPathError(UserError):
 
 
 @njit(cache=True)
-def _distance_field(clearance, half, res, cell, gx, gy, min_clear):
+def _distance_field(grid, cell, gx, gy, min_clear):
     """Dijkstra distances (m) from the goal over a grid of ``cell`` m, on cells whose centre
     keeps ``min_clear`` from buildings (8-connected)."""
+    half = grid.half
     n = int(math.ceil(2 * half / cell))
     dist = np.full((n, n), np.inf)
     free = np.zeros((n, n), np.bool_)
     for i in range(n):
         for j in range(n):
-            free[i, j] = clearance_lookup(clearance, half, res, -half + (i + 0.5) * cell, -half + (j + 0.5) * cell) >= min_clear
+            free[i, j] = clearance_lookup(grid, -half + (i + 0.5) * cell, -half + (j + 0.5) * cell) >= min_clear
     gi = min(max(int((gx + half) / cell), 0), n - 1)
     gj = min(max(int((gy + half) / cell), 0), n - 1)
     dist[gi, gj] = 0.0
@@ -78,18 +78,19 @@ def _distance_field(clearance, half, res, cell, gx, gy, min_clear):
 
 
 @njit(cache=True)
-def _body_clear(x, y, yaw, offsets, radii, clearance, half, res):
+def _body_clear(x, y, yaw, offsets, radii, grid):
     """True if the discs covering the car body all keep clear of buildings (conservative)."""
     c, s = math.cos(yaw), math.sin(yaw)
     for i in range(offsets.shape[0]):
-        if clearance_lookup(clearance, half, res, x + offsets[i] * c, y + offsets[i] * s) < radii[i]:
+        if clearance_lookup(grid, x + offsets[i] * c, y + offsets[i] * s) < radii[i]:
             return False
     return True
 
 
 @njit(cache=True)
-def _search(sx, sy, syaw, gx, gy, clearance, half, res, hfield, hcell, steers, step, xy_res, yaw_res,
+def _search(sx, sy, syaw, gx, gy, grid, hfield, hcell, steers, step, xy_res, yaw_res,
             steer_weight, wall_cost, wall_reach, goal_tol, max_nodes, wheelbase, max_steer, offsets, radii):
+    half = grid.half
     n_xy = int(math.ceil(2 * half / xy_res)) + 1
     n_yaw = int(round(2 * math.pi / yaw_res))
     best_g = np.full((n_xy, n_xy, n_yaw), np.inf)
@@ -108,12 +109,12 @@ def _search(sx, sy, syaw, gx, gy, clearance, half, res, hfield, hcell, steers, s
             return k, xs[:count], ys[:count], yaws[:count], parent[:count], steer_of[:count]
         for s in steers:
             nx, ny, nyaw, _ = bicycle_step(x, y, yaw, 1.0, s, 0.0, step, wheelbase, max_steer, 1.0)
-            if abs(nx) >= half or abs(ny) >= half or not _body_clear(nx, ny, nyaw, offsets, radii, clearance, half, res):
+            if abs(nx) >= half or abs(ny) >= half or not _body_clear(nx, ny, nyaw, offsets, radii, grid):
                 continue
             ix = int((nx + half) / xy_res)
             iy = int((ny + half) / xy_res)
             iyaw = int(round((nyaw % (2 * math.pi)) / yaw_res)) % n_yaw
-            cl = clearance_lookup(clearance, half, res, nx, ny)
+            cl = clearance_lookup(grid, nx, ny)
             cell_cost = 1.0 + wall_cost * max(0.0, 1.0 - cl / wall_reach)
             ng = g[k] + step * (cell_cost + steer_weight * abs(s) / max_steer)
             if ng >= best_g[ix, iy, iyaw] or count >= max_nodes:
@@ -154,12 +155,11 @@ def plan_path(scenario: Scenario, start: tuple[float, float, float], goal: tuple
     hcell = 0.5
     # The reference point is the rear axle; the body's centre keeps half a width from walls.
     cx, cy = goal
-    hfield = _distance_field(scenario.clearance, scenario.half, RASTER_RES, hcell, cx, cy, vehicle.half_width)
+    hfield = _distance_field(scenario.grid, hcell, cx, cy, vehicle.half_width)
     n = int(round(vehicle.max_steer / c.steer_res))
     steers = np.linspace(-vehicle.max_steer, vehicle.max_steer, 2 * n + 1)
     end, xs, ys, yaws, parent, steer_of = _search(
-        float(start[0]), float(start[1]), float(start[2]), float(goal[0]), float(goal[1]), scenario.clearance,
-        scenario.half, RASTER_RES, hfield, hcell, steers, c.step, c.xy_res, c.yaw_res, c.steer_weight, c.wall_cost,
+        float(start[0]), float(start[1]), float(start[2]), float(goal[0]), float(goal[1]), scenario.grid, hfield, hcell, steers, c.step, c.xy_res, c.yaw_res, c.steer_weight, c.wall_cost,
         c.wall_reach, c.goal_tolerance, c.max_nodes, vehicle.wheelbase, vehicle.max_steer, *vehicle.discs(n=6, margin=0.0))
     if end < 0:
         raise NoPathError(f"no collision-free path on {scenario.name} from {tuple(np.round(start, 2))} "

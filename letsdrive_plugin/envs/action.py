@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 from gymnasium import spaces
 
-from ..driving.model import N_STEER, joint_command
+from ..driving.actions import N_STEER, joint_command
 from ..physics.vehicle import VehicleParams
 from ..planners import Command
 from .factory import build

@@ -27,7 +27,7 @@ import gymnasium as gym
 from sumo_scenarios import MapSpec, UserError, load_scenario, resolve_maps
 
 from ..driving.intended_path import IntendedPath
-from ..driving.model import Rewards
+from ..driving.rewards import Rewards
 from ..features.raster import History
 from ..physics.vehicle import VehicleParams
 from ..sim.crowd import CrowdConfig

@@ -52,13 +52,15 @@ def footprint_outline(x, y, yaw, front, rear, half_width, step):
 
 
 @njit(cache=True)
-def hits_building(x, y, yaw, front, rear, half_width, clearance, half, res):
-    """True if any outline point of the footprint lies inside a building.  Points beyond the
-    map square are free: leaving the map ends a drive by itself."""
+def hits_building(x, y, yaw, front, rear, half_width, grid):
+    """True if any outline point of the footprint lies inside a building of the
+    :class:`~sumo_scenarios.geometry.ClearanceGrid`.  Points beyond the map square are free:
+    leaving the map ends a drive by itself."""
+    half = grid.half
     pts = footprint_outline(x, y, yaw, front, rear, half_width, OUTLINE_STEP)
     for i in range(pts.shape[0]):
         px, py = pts[i, 0], pts[i, 1]
-        if abs(px) < half and abs(py) < half and clearance_lookup(clearance, half, res, px, py) <= 0.0:
+        if abs(px) < half and abs(py) < half and clearance_lookup(grid, px, py) <= 0.0:
             return True
     return False
 

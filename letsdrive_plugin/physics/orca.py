@@ -90,13 +90,16 @@ def _add_line(lines, n, px, py, dx, dy):
 
 
 @njit(cache=True)
-def obstacle_lines(px, py, vx, vy, radius, max_speed, tau_obst, ob_pt, ob_next, ob_prev, ob_dir, ob_convex, lines, n):
+def obstacle_lines(px, py, vx, vy, radius, max_speed, tau_obst, obstacles, lines, n):
     """Append the lines of every obstacle edge the agent at (px, py), moving at (vx, vy), can
-    reach within ``tau_obst`` at ``max_speed``; edges are vertex i -> ob_next[i] of counter-clockwise polygons.  Returns the new count.
+    reach within ``tau_obst`` at ``max_speed``; ``obstacles``: the map's
+    :class:`~sumo_scenarios.geometry.Obstacles`, whose edges run from vertex i to next[i] of
+    counter-clockwise polygons.  Returns the new count.
 
     Edges are taken nearest first, and an edge already covered by earlier lines is skipped,
     as in RVO2 (the order matters for that test).
     """
+    ob_pt, ob_next, ob_prev, ob_dir, ob_convex = obstacles
     inv_t = 1.0 / tau_obst
     reach = tau_obst * max_speed + radius
     m = ob_pt.shape[0]
@@ -359,26 +362,3 @@ def solve_velocity(lines, n, n_hard, max_speed, ox, oy, w, result, scratch):
     fail = linear_program2(lines, n, max_speed, ox, oy, False, w, result)
     if fail < n:
         linear_program3(lines, n, n_hard, fail, max_speed, result, scratch)
-
-
-def polygon_obstacles(polygons) -> tuple[np.ndarray, ...]:
-    """RVO2-style obstacle arrays from counter-clockwise shapely polygons (solid obstacles):
-    vertex points (V, 2), next and previous vertex index (V,), unit edge direction (V, 2),
-    convexity flag (V,)."""
-    pts, nxt, prv = [], [], []
-    for poly in polygons:
-        ring = np.asarray(poly.exterior.coords)[:-1]
-        base = len(pts)
-        k = len(ring)
-        for i in range(k):
-            pts.append(ring[i])
-            nxt.append(base + (i + 1) % k)
-            prv.append(base + (i - 1) % k)
-    pts_a = np.asarray(pts, np.float64).reshape(-1, 2)
-    nxt_a = np.asarray(nxt, np.int64)
-    prv_a = np.asarray(prv, np.int64)
-    edge = pts_a[nxt_a] - pts_a
-    direction = edge / np.maximum(np.linalg.norm(edge, axis=1, keepdims=True), 1e-12)
-    a, b, c = pts_a[prv_a], pts_a, pts_a[nxt_a]
-    convex = ((a[:, 0] - c[:, 0]) * (b[:, 1] - a[:, 1]) - (a[:, 1] - c[:, 1]) * (b[:, 0] - a[:, 0])) >= 0.0
-    return pts_a, nxt_a, prv_a, direction, convex

@@ -108,7 +108,7 @@ def _insert_neighbour(nb, nb_d, k, cap, j, d):
 
 @njit(cache=True)
 def _pedestrian_velocity(i, pos, vel, pref, patience, n_peds, veh_pos, veh_vel, veh_r,
-                         ob_pt, ob_next, ob_prev, ob_dir, ob_convex, cfg, dt, lines, scratch, nb, nb_d, result):
+                         obstacles, cfg, dt, lines, scratch, nb, nb_d, result):
     px, py = pos[i, 0], pos[i, 1]
     vx, vy = vel[i, 0], vel[i, 1]
     r = cfg[P_RADIUS]
@@ -158,7 +158,7 @@ def _pedestrian_velocity(i, pos, vel, pref, patience, n_peds, veh_pos, veh_vel, 
                 side = 1.0 if lateral >= 0.0 else -1.0
                 ox, oy = -uy * side * cfg[P_SIDE_V], ux * side * cfg[P_SIDE_V]
 
-    n = obstacle_lines(px, py, vx, vy, r, vmax, cfg[P_TAU_OBST], ob_pt, ob_next, ob_prev, ob_dir, ob_convex, lines, 0)
+    n = obstacle_lines(px, py, vx, vy, r, vmax, cfg[P_TAU_OBST], obstacles, lines, 0)
     pref_sp = math.sqrt(ox * ox + oy * oy)
     if pref_sp > 0.05 and patience[i] > cfg[P_NOBACK]:
         # No walking backwards: v . v_pref >= 0 (a hard line through the origin).
@@ -195,16 +195,16 @@ def _pedestrian_velocity(i, pos, vel, pref, patience, n_peds, veh_pos, veh_vel, 
 
 @njit(cache=True)
 def crowd_step(pos, vel, pref, patience, n_peds, veh_pos, veh_vel, veh_r,
-               ob_pt, ob_next, ob_prev, ob_dir, ob_convex, cfg, dt):
+               obstacles, cfg, dt):
     """One synchronous PORCA step of the first ``n_peds`` pedestrians (in place).
 
     pos, vel, pref: (N, 2) positions (m), velocities and preferred velocities (m/s).
     patience: (N,) in (0, 1].  veh_pos, veh_vel, veh_r: (C, 2), (C, 2), (C,) the car's discs
-    (C may be 0).  ob_*: obstacle arrays of :func:`orca.polygon_obstacles`.  cfg:
+    (C may be 0).  obstacles: the map's :class:`~sumo_scenarios.geometry.Obstacles`.  cfg:
     :meth:`PorcaParams.as_array`.  All new velocities are computed from the old state, then
     every pedestrian moves by v dt.
     """
-    lines = np.empty((MAX_LINES + ob_pt.shape[0], 4))
+    lines = np.empty((MAX_LINES + obstacles.point.shape[0], 4))
     scratch = np.empty_like(lines)
     cap = int(cfg[P_MAXN]) + 1
     nb = np.empty(cap + veh_pos.shape[0], np.int64)
@@ -213,7 +213,7 @@ def crowd_step(pos, vel, pref, patience, n_peds, veh_pos, veh_vel, veh_r,
     result = np.empty(2)
     for i in range(n_peds):
         _pedestrian_velocity(i, pos, vel, pref, patience, n_peds, veh_pos, veh_vel, veh_r,
-                             ob_pt, ob_next, ob_prev, ob_dir, ob_convex, cfg, dt, lines, scratch, nb, nb_d, result)
+                             obstacles, cfg, dt, lines, scratch, nb, nb_d, result)
         new_vel[i, 0], new_vel[i, 1] = result[0], result[1]
     for i in range(n_peds):
         vel[i, 0], vel[i, 1] = new_vel[i, 0], new_vel[i, 1]
@@ -223,11 +223,11 @@ def crowd_step(pos, vel, pref, patience, n_peds, veh_pos, veh_vel, veh_r,
 
 @njit(cache=True)
 def vehicle_velocity(disc_pos, disc_r, car_vel, pref_x, pref_y, heading, cone_half_angle, car_max_speed,
-                     ped_pos, ped_vel, n_peds, ob_pt, ob_next, ob_prev, ob_dir, ob_convex, cfg, dt):
+                     ped_pos, ped_vel, n_peds, obstacles, cfg, dt):
     """The car's PORCA velocity (NH-PORCA): every disc avoids its nearest pedestrians with the
     vehicle's share 1 - rho, avoids the buildings, and the velocity must lie in a cone of
     ``cone_half_angle`` around ``heading`` (the non-holonomic constraint).  Returns (vx, vy)."""
-    lines = np.empty((MAX_LINES + 4 * ob_pt.shape[0], 4))
+    lines = np.empty((MAX_LINES + 4 * obstacles.point.shape[0], 4))
     scratch = np.empty_like(lines)
     cvx, cvy = car_vel[0], car_vel[1]
     # The heading cone: angle(v) >= heading - a and angle(v) <= heading + a.
@@ -237,9 +237,9 @@ def vehicle_velocity(disc_pos, disc_r, car_vel, pref_x, pref_y, heading, cone_ha
     lines[1, 2], lines[1, 3] = -math.cos(heading + cone_half_angle), -math.sin(heading + cone_half_angle)
     n = 2
     for c in range(disc_pos.shape[0]):
-        if n + ob_pt.shape[0] < lines.shape[0]:
+        if n + obstacles.point.shape[0] < lines.shape[0]:
             n = obstacle_lines(disc_pos[c, 0], disc_pos[c, 1], cvx, cvy, disc_r[c], car_max_speed,
-                               cfg[P_CAR_TAU_OBST], ob_pt, ob_next, ob_prev, ob_dir, ob_convex, lines, n)
+                               cfg[P_CAR_TAU_OBST], obstacles, lines, n)
     n_hard = n
     cap = int(cfg[P_CAR_MAXN])
     nb = np.empty(cap + 1, np.int64)
@@ -272,10 +272,10 @@ def vehicle_velocity(disc_pos, disc_r, car_vel, pref_x, pref_y, heading, cone_ha
 
 @njit(cache=True)
 def pedestrian_responses(i, prefs, pos, vel, patience, n_peds, veh_pos, veh_vel, veh_r,
-                         ob_pt, ob_next, ob_prev, ob_dir, ob_convex, cfg, dt):
+                         obstacles, cfg, dt):
     """PORCA velocity (G, 2) of pedestrian ``i`` for each candidate preferred velocity in
     ``prefs`` (G, 2), everybody else as they are: the attentive prediction of the belief."""
-    lines = np.empty((MAX_LINES + ob_pt.shape[0], 4))
+    lines = np.empty((MAX_LINES + obstacles.point.shape[0], 4))
     scratch = np.empty_like(lines)
     cap = int(cfg[P_MAXN]) + 1
     nb = np.empty(cap + veh_pos.shape[0], np.int64)
@@ -287,7 +287,7 @@ def pedestrian_responses(i, prefs, pos, vel, patience, n_peds, veh_pos, veh_vel,
         pref[i, 0], pref[i, 1] = prefs[g, 0], prefs[g, 1]
         keep = patience[i]
         _pedestrian_velocity(i, pos, vel, pref, patience, n_peds, veh_pos, veh_vel, veh_r,
-                             ob_pt, ob_next, ob_prev, ob_dir, ob_convex, cfg, dt, lines, scratch, nb, nb_d, result)
+                             obstacles, cfg, dt, lines, scratch, nb, nb_d, result)
         patience[i] = keep
         out[g, 0], out[g, 1] = result[0], result[1]
     return out

@@ -12,11 +12,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sumo_scenarios.scenario import RASTER_RES
 from sumo_scenarios.visibility import route_target
 
 from ..physics.collision import car_discs
-from ..physics.orca import polygon_obstacles
 from ..physics.porca import PorcaParams, vehicle_velocity
 from ..physics.pursuit import pursuit_steer
 from .base import Command, Observation, Planner, Task
@@ -46,21 +44,19 @@ class NHPorca(Planner):
 
     def reset(self, task: Task) -> None:
         super().reset(task)
-        self.obstacles = polygon_obstacles(task.scenario.buildings)
         self.offsets, self.radii = task.vehicle.discs()
 
     def act(self, obs: Observation) -> Command:
         sc, veh, c = self.task.scenario, self.task.vehicle, self.config
         x, y, yaw, v = obs.car
-        tx, ty = route_target(sc.clearance, sc.half, RASTER_RES, x, y, self.task.goal_node,
-                              sc.waypoints, sc.waypoint_dist, c.route_clearance)
+        tx, ty = route_target(sc.grid, sc.roadmap, x, y, self.task.goal_node, c.route_clearance)
         d = math.hypot(tx - x, ty - y)
         speed = min(veh.max_speed, d)
         pref = (speed * (tx - x) / max(d, 1e-9), speed * (ty - y) / max(d, 1e-9))
         disc_pos, disc_vel, _ = car_discs(x, y, yaw, v, self.offsets, self.radii)
         vx, vy = vehicle_velocity(disc_pos, self.radii, disc_vel[0], pref[0], pref[1], yaw,
                                   math.radians(c.cone_deg), veh.max_speed, obs.ped_pos, obs.ped_vel,
-                                  len(obs.ped_pos), *self.obstacles, self.cfg, self.decision_period)
+                                  len(obs.ped_pos), sc.obstacles, self.cfg, self.decision_period)
         target_speed = math.hypot(vx, vy)
         if target_speed > 1e-3:
             ld = max(c.min_lookahead, target_speed * c.lookahead_time)

@@ -15,15 +15,12 @@ from dataclasses import dataclass, fields, replace
 import numpy as np
 
 from ..despot import Despot, DespotConfig
+from ..driving.actions import acceleration, joint_command
 from ..driving.belief import BeliefParams, CrowdBelief
 from ..driving.intended_path import IntendedPath
-from ..driving.model import (
-    CrowdDrivingPOMDP,
-    ModelParams,
-    Rewards,
-    acceleration,
-    joint_command,
-)
+from ..driving.model import CrowdDrivingPOMDP
+from ..driving.params import ModelParams
+from ..driving.rewards import Rewards
 from ..physics.porca import PorcaParams
 from ..physics.pursuit import path_target, pursuit_steer
 from .base import Command, Observation, Planner, Task

@@ -14,10 +14,8 @@ import numpy as np
 from numba import njit
 
 from sumo_scenarios import Scenario
-from sumo_scenarios.scenario import RASTER_RES
 from sumo_scenarios.visibility import route_target
 
-from ..physics.orca import polygon_obstacles
 from ..physics.porca import PorcaParams, crowd_step
 
 
@@ -65,11 +63,10 @@ def preferred_velocities(pos, targets, walking, speed, dt, pref):
 
 
 @njit(cache=True)
-def _route_all(clearance, half, res, pos, nodes, waypoints, wdist, min_clear, targets):
+def _route_all(grid, roadmap, pos, nodes, min_clear, targets):
     for i in range(pos.shape[0]):
         if nodes[i] >= 0:
-            targets[i, 0], targets[i, 1] = route_target(
-                clearance, half, res, pos[i, 0], pos[i, 1], nodes[i], waypoints, wdist, min_clear)
+            targets[i, 0], targets[i, 1] = route_target(grid, roadmap, pos[i, 0], pos[i, 1], nodes[i], min_clear)
 
 
 class Crowd:
@@ -86,7 +83,6 @@ class Crowd:
         self.params = params
         self.cfg = params.as_array()
         self.rng = rng
-        self.obstacles = polygon_obstacles(scenario.buildings)
         n = config.n_peds
         self.stop = scenario.n_intentions - 1
         self.pos = np.full((n, 2), np.inf)  # unspawned pedestrians block nothing
@@ -137,8 +133,7 @@ class Crowd:
 
     def _reroute(self) -> None:
         sc = self.scenario
-        _route_all(sc.clearance, sc.half, RASTER_RES, self.pos, self.goal_nodes(), sc.waypoints,
-                   sc.waypoint_dist, self.params.radius + 0.1, self.targets)
+        _route_all(sc.grid, sc.roadmap, self.pos, self.goal_nodes(), self.params.radius + 0.1, self.targets)
         self._next_route = self.time + self.config.reroute_period
 
     def _update_intentions(self, keep_clear: np.ndarray | None) -> bool:
@@ -165,5 +160,5 @@ class Crowd:
         # A tiny perturbation breaks ORCA's symmetric deadlocks (as RVO2's Blocks example does).
         pref = self.pref + self.rng.uniform(-1e-4, 1e-4, self.pref.shape)
         crowd_step(self.pos, self.vel, pref, self.patience, len(self.pos), disc_pos, disc_vel, disc_r,
-                   *self.obstacles, self.cfg, dt)
+                   self.scenario.obstacles, self.cfg, dt)
         self.time += dt

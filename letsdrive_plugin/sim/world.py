@@ -20,7 +20,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from sumo_scenarios import Scenario, UserError
-from sumo_scenarios.scenario import RASTER_RES
 
 from ..physics.collision import car_discs, hits_building, pedestrians_hit
 from ..physics.porca import PorcaParams
@@ -148,8 +147,7 @@ class World:
         hit_ped = car.v > MIN_COLLISION_SPEED and len(
             pedestrians_hit(car.x, car.y, car.yaw, veh.front, veh.rear, veh.half_width, self.crowd.pos,
                             self.porca.radius)) > 0
-        hit_building = hits_building(car.x, car.y, car.yaw, veh.front, veh.rear, veh.half_width,
-                                     self.scenario.clearance, self.scenario.half, RASTER_RES)
+        hit_building = hits_building(car.x, car.y, car.yaw, veh.front, veh.rear, veh.half_width, self.scenario.grid)
         before, contact = self.contact, Contact(bool(hit_ped), bool(hit_building))
         self.contact = contact
         new_ped, new_building = contact.pedestrian and not before.pedestrian, contact.building and not before.building

@@ -1,0 +1,102 @@
+"""The crowd-driving model's settings and their packed form for the compiled code.
+
+The compiled transition, bounds and default policy read one float array ``prm``; its slots
+are named once in :data:`SLOTS`, each ``K_*`` index is looked up by its name, and
+:func:`pack` fills the array by name, so the index of a setting cannot drift from its value.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..physics.vehicle import VehicleParams
+from .rewards import Rewards
+
+MOTION_MODELS = ("goal", "porca")
+
+
+@dataclass(frozen=True)
+class ModelParams:
+    """dt: decision step (s).  n_peds: pedestrians in the state.  speed_noise: chance that an
+    acceleration is not applied (authors 0.05).  heading_noise: rad, in-tree walking noise.
+    lookahead: m, pure pursuit along the path.  goal_tolerance: m.  pos_res / vel_res:
+    observation grid.  front / rear / half_width: the search's collision box about the rear
+    axle: the car's 3.6 / 0.8 / 0.95 m plus margins of 0.4 m ahead and 0.1-0.25 m elsewhere (the
+    authors' RSS search used 0.1 m).  in_front_deg / stop_dist / slow_dist: the smart rollout
+    policy; it brakes when the gap ahead of the bumper is below the braking distance plus
+    ``stop_dist`` and holds 0.5-1.0 m/s within ``slow_dist`` more (the authors' fixed 3.5 / 5 m
+    froze the car in our crowds).  motion_model: "porca" (default: on 4 drives 4 successes against 2 for "goal",
+    whose pedestrians never yield to the car) or "goal"."""
+
+    dt: float = 0.3
+    n_peds: int = 20
+    speed_noise: float = 0.05
+    heading_noise: float = math.radians(18.0)
+    lookahead: float = 3.0
+    goal_tolerance: float = 2.0
+    pos_res: float = 0.4
+    vel_res: float = 0.3
+    front: float = 4.0
+    rear: float = 0.9
+    half_width: float = 1.2
+    in_front_deg: float = 70.0
+    stop_dist: float = 0.5
+    slow_dist: float = 2.0
+    motion_model: str = "porca"
+
+    def __post_init__(self):
+        if self.motion_model not in MOTION_MODELS:
+            raise ValueError(f"motion_model must be one of {MOTION_MODELS}, got {self.motion_model!r}")
+        if not (self.dt > 0 and self.n_peds >= 1 and 0 <= self.speed_noise <= 1):
+            raise ValueError("ModelParams: dt > 0, n_peds >= 1, speed_noise in [0, 1]")
+
+
+SLOTS = ("dt", "speed_noise", "heading_noise", "lookahead", "goal_tolerance", "pos_res", "vel_res", "front", "rear",
+         "half_width", "in_front", "stop_dist", "slow_dist", "crash", "crash_base", "time", "accel", "path_weight",
+         "wheelbase", "max_steer", "max_speed", "max_accel", "ped_radius", "gamma", "charge_accelerate")
+
+K_DT = SLOTS.index("dt")
+K_NOISE = SLOTS.index("speed_noise")
+K_HEAD = SLOTS.index("heading_noise")
+K_LOOK = SLOTS.index("lookahead")
+K_GOAL_TOL = SLOTS.index("goal_tolerance")
+K_POS = SLOTS.index("pos_res")
+K_VEL = SLOTS.index("vel_res")
+K_FRONT = SLOTS.index("front")
+K_REAR = SLOTS.index("rear")
+K_HW = SLOTS.index("half_width")
+K_INFRONT = SLOTS.index("in_front")  # rad
+K_STOP = SLOTS.index("stop_dist")
+K_SLOW = SLOTS.index("slow_dist")
+K_CRASH = SLOTS.index("crash")
+K_CRASH_BASE = SLOTS.index("crash_base")
+K_TIME = SLOTS.index("time")
+K_ACC = SLOTS.index("accel")
+K_PATH = SLOTS.index("path_weight")
+K_WB = SLOTS.index("wheelbase")
+K_MAX_STEER = SLOTS.index("max_steer")
+K_VMAX = SLOTS.index("max_speed")
+K_AMAX = SLOTS.index("max_accel")
+K_PED_R = SLOTS.index("ped_radius")
+K_GAMMA = SLOTS.index("gamma")
+K_ACC_UP = SLOTS.index("charge_accelerate")  # 1.0 charges Accelerate too
+
+
+def pack(params: ModelParams, rewards: Rewards, vehicle: VehicleParams, ped_radius: float, gamma: float) -> np.ndarray:
+    """The settings as the float array ``prm`` the compiled code indexes by ``K_*``."""
+    p = params
+    values = {
+        "dt": p.dt, "speed_noise": p.speed_noise, "heading_noise": p.heading_noise, "lookahead": p.lookahead,
+        "goal_tolerance": p.goal_tolerance, "pos_res": p.pos_res, "vel_res": p.vel_res, "front": p.front,
+        "rear": p.rear, "half_width": p.half_width, "in_front": math.radians(p.in_front_deg),
+        "stop_dist": p.stop_dist, "slow_dist": p.slow_dist, "crash": rewards.crash, "crash_base": rewards.crash_base,
+        "time": rewards.time, "accel": rewards.accel, "path_weight": rewards.path_weight,
+        "wheelbase": vehicle.wheelbase, "max_steer": vehicle.max_steer, "max_speed": vehicle.max_speed,
+        "max_accel": vehicle.max_accel, "ped_radius": ped_radius, "gamma": gamma,
+        "charge_accelerate": float(rewards.charge_accelerate),
+    }
+    if set(values) != set(SLOTS):
+        raise AssertionError(f"pack() and SLOTS disagree: {sorted(set(values) ^ set(SLOTS))}")
+    return np.array([values[name] for name in SLOTS], np.float64)

@@ -1,0 +1,234 @@
+"""The crowd-driving POMDP's transition, compiled: one particle, one decision step.
+
+The car moves by three bicycle sub-steps; pedestrians move in the tree by the configured model:
+``goal`` walks toward the sampled goal with Gaussian heading noise (attentive pedestrians
+refuse to step into the car), ``porca`` runs PORCA conditioned on the sampled intentions
+(attentive ones).  Distracted pedestrians ignore the car in both: they walk straight to their
+goal.  Then the reward (:mod:`.rewards`, plus the joint planner's path shaping), the
+collision and goal checks, and the observation: a hash of the state rounded to the
+observation grid, so the tree branches on what was seen.  Every random draw is derived from
+the particle's scenario number, so a scenario replays exactly.
+"""
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+from numba import njit
+
+from sumo_scenarios.geometry import ClearanceGrid, Obstacles
+
+from ..physics.collision import hits_building
+from ..physics.porca import crowd_step
+from ..physics.pursuit import path_target
+from ..physics.vehicle import bicycle_step
+from .actions import ACC, DEC, decode
+from .layout import (
+    ATTENTIVE,
+    CAR_COLS,
+    CAR_PATH_INDEX,
+    CAR_V,
+    CAR_X,
+    CAR_Y,
+    CAR_YAW,
+    EMPTY,
+    PED_COLS,
+    PED_INTENTION,
+    PED_MODE,
+    PED_SPEED,
+    PED_X,
+    PED_Y,
+)
+from .params import (
+    K_ACC,
+    K_ACC_UP,
+    K_CRASH,
+    K_CRASH_BASE,
+    K_DT,
+    K_FRONT,
+    K_GOAL_TOL,
+    K_HEAD,
+    K_HW,
+    K_MAX_STEER,
+    K_NOISE,
+    K_PATH,
+    K_PED_R,
+    K_POS,
+    K_REAR,
+    K_TIME,
+    K_VEL,
+    K_VMAX,
+    K_WB,
+)
+
+
+class Context(NamedTuple):
+    """What a transition reads besides the particle and its scenario number.
+
+    joint: 45 joint actions (else the decoupled 3).  porca: pedestrians by PORCA (else
+    goal-directed).  n_peds: pedestrian slots.  stop_id: the stop intention's index.  path:
+    (P, 3) intended path.  goal: (2,) the car's goal.  ped_dirs: (n_peds, G, 2) unit walking
+    directions of each slot toward each goal.  prm: the packed settings (:mod:`.params`).
+    porca_cfg: ``PorcaParams.as_array()``.  disc_offsets / disc_radii: the car's PORCA discs.
+    obstacles / grid: the map's buildings (:mod:`sumo_scenarios.geometry`).
+    """
+
+    joint: bool
+    porca: bool
+    n_peds: int
+    stop_id: int
+    path: np.ndarray
+    goal: np.ndarray
+    ped_dirs: np.ndarray
+    prm: np.ndarray
+    porca_cfg: np.ndarray
+    disc_offsets: np.ndarray
+    disc_radii: np.ndarray
+    obstacles: Obstacles
+    grid: ClearanceGrid
+
+
+@njit(cache=True, inline="always")
+def _splitmix(state):
+    state = (state + np.uint64(0x9E3779B97F4A7C15)) & np.uint64(0xFFFFFFFFFFFFFFFF)
+    z = state
+    z = ((z ^ (z >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)) & np.uint64(0xFFFFFFFFFFFFFFFF)
+    z = ((z ^ (z >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)) & np.uint64(0xFFFFFFFFFFFFFFFF)
+    return state, z ^ (z >> np.uint64(31))
+
+
+@njit(cache=True)
+def _uniforms(u, n):
+    """``n`` uniforms derived deterministically from the scenario's number ``u``."""
+    out = np.empty(n)
+    state = np.uint64(int(u * 9007199254740992.0))
+    for i in range(n):
+        state, z = _splitmix(state)
+        out[i] = (z >> np.uint64(11)) * (1.0 / 9007199254740992.0)
+    return out
+
+
+@njit(cache=True)
+def observe(row, n_peds, prm):
+    """The observation of a state: a hash of the car's position and speed and the
+    pedestrians' positions, each rounded down to the observation grid."""
+    h = np.uint64(1469598103934665603)
+    prime = np.uint64(1099511628211)
+    vals = np.empty(3 + 2 * n_peds)
+    vals[0], vals[1] = row[CAR_X] / prm[K_POS], row[CAR_Y] / prm[K_POS]
+    vals[2] = row[CAR_V] / prm[K_VEL]
+    for j in range(n_peds):
+        b = CAR_COLS + PED_COLS * j
+        vals[3 + 2 * j], vals[4 + 2 * j] = row[b + PED_X] / prm[K_POS], row[b + PED_Y] / prm[K_POS]
+    for v in vals:
+        h = ((h ^ np.uint64(np.int64(math.floor(v)) & 0xFFFFFFFF)) * prime) & np.uint64(0xFFFFFFFFFFFFFFFF)
+    return np.int64(h >> np.uint64(1))
+
+
+@njit(cache=True)
+def _porca_pedestrians(row, ctx, dt):
+    """Move the attentive pedestrians of ``row`` one PORCA step around the car (in place)."""
+    n_peds, stop_id, ped_dirs = ctx.n_peds, ctx.stop_id, ctx.ped_dirs
+    pos = np.empty((n_peds, 2))
+    vel = np.zeros((n_peds, 2))
+    pref = np.zeros((n_peds, 2))
+    m = 0
+    slots = np.empty(n_peds, np.int64)
+    for j in range(n_peds):
+        b = CAR_COLS + PED_COLS * j
+        it = int(row[b + PED_INTENTION])
+        if it == EMPTY:
+            continue
+        pos[m, 0], pos[m, 1] = row[b + PED_X], row[b + PED_Y]
+        if it != stop_id:
+            speed = row[b + PED_SPEED]
+            pref[m, 0], pref[m, 1] = speed * ped_dirs[j, it, 0], speed * ped_dirs[j, it, 1]
+            vel[m, 0], vel[m, 1] = pref[m, 0], pref[m, 1]
+        slots[m] = j
+        m += 1
+    c, s = math.cos(row[CAR_YAW]), math.sin(row[CAR_YAW])
+    disc_off = ctx.disc_offsets
+    dpos = np.empty((disc_off.shape[0], 2))
+    dvel = np.empty((disc_off.shape[0], 2))
+    for k in range(disc_off.shape[0]):
+        dpos[k, 0], dpos[k, 1] = row[CAR_X] + disc_off[k] * c, row[CAR_Y] + disc_off[k] * s
+        dvel[k, 0], dvel[k, 1] = row[CAR_V] * c, row[CAR_V] * s
+    patience = np.ones(m)
+    crowd_step(pos[:m], vel[:m], pref[:m], patience, m, dpos, dvel, ctx.disc_radii, ctx.obstacles, ctx.porca_cfg, dt)
+    for q in range(m):
+        b = CAR_COLS + PED_COLS * slots[q]
+        if int(row[b + PED_MODE]) == ATTENTIVE:  # distracted pedestrians are moved by the caller
+            row[b + PED_X], row[b + PED_Y] = pos[q, 0], pos[q, 1]
+
+
+@njit(cache=True)
+def advance(row, action, u, ctx):
+    """Step one particle ``row`` in place by one decision; returns (reward, observation, terminal)."""
+    prm, n_peds, path, goal = ctx.prm, ctx.n_peds, ctx.path, ctx.goal
+    noise = _uniforms(u, 2 + 2 * n_peds)
+    dt = prm[K_DT]
+    idx, steer, acc_id, accel = decode(action, ctx.joint, row, path, prm)
+    if noise[0] < prm[K_NOISE]:
+        accel = 0.0
+    x, y, yaw, v = row[CAR_X], row[CAR_Y], row[CAR_YAW], row[CAR_V]
+    for _ in range(3):
+        x, y, yaw, v = bicycle_step(x, y, yaw, v, steer, accel, dt / 3.0, prm[K_WB], prm[K_MAX_STEER], prm[K_VMAX])
+    row[CAR_X], row[CAR_Y], row[CAR_YAW], row[CAR_V] = x, y, yaw, v
+    idx, _, _ = path_target(path, x, y, idx, 0.0)
+    row[CAR_PATH_INDEX] = idx
+    c, s = math.cos(yaw), math.sin(yaw)
+    if ctx.porca:  # attentive pedestrians by PORCA; the distracted ones walk on below
+        _porca_pedestrians(row, ctx, dt)
+    for j in range(n_peds):
+        b = CAR_COLS + PED_COLS * j
+        it = int(row[b + PED_INTENTION])
+        attentive = int(row[b + PED_MODE]) == ATTENTIVE
+        if it == EMPTY or it == ctx.stop_id or (ctx.porca and attentive):
+            continue
+        # Heading noise: Box-Muller on two of the scenario's derived uniforms.
+        z = math.sqrt(-2.0 * math.log(max(noise[2 + 2 * j], 1e-12))) * math.cos(2.0 * math.pi * noise[3 + 2 * j])
+        a = math.atan2(ctx.ped_dirs[j, it, 1], ctx.ped_dirs[j, it, 0]) + z * prm[K_HEAD]
+        speed = row[b + PED_SPEED]
+        nx, ny = row[b + PED_X] + speed * dt * math.cos(a), row[b + PED_Y] + speed * dt * math.sin(a)
+        if attentive:  # never step into the car (plus half a metre)
+            dx, dy = nx - x, ny - y
+            lon, lat = c * dx + s * dy, -s * dx + c * dy
+            if -prm[K_REAR] - 0.5 < lon < prm[K_FRONT] + 0.5 and abs(lat) < prm[K_HW] + 0.5:
+                continue
+        row[b + PED_X], row[b + PED_Y] = nx, ny
+    reward = prm[K_TIME] + (prm[K_ACC] if acc_id == DEC or (acc_id == ACC and prm[K_ACC_UP] > 0) else 0.0)
+    if ctx.joint:
+        d_path = math.hypot(path[idx, 0] - x, path[idx, 1] - y)
+        reward -= prm[K_PATH] * d_path
+    crash = hits_building(x, y, yaw, prm[K_FRONT], prm[K_REAR], prm[K_HW], ctx.grid)
+    if not crash and v > 1e-3:
+        for j in range(n_peds):
+            b = CAR_COLS + PED_COLS * j
+            if int(row[b + PED_INTENTION]) == EMPTY:
+                continue
+            dx, dy = row[b + PED_X] - x, row[b + PED_Y] - y
+            lon, lat = c * dx + s * dy, -s * dx + c * dy
+            ex = max(lon - prm[K_FRONT], -prm[K_REAR] - lon, 0.0)
+            ey = max(abs(lat) - prm[K_HW], 0.0)
+            if ex * ex + ey * ey < prm[K_PED_R] * prm[K_PED_R]:
+                crash = True
+                break
+    if crash:
+        return reward + prm[K_CRASH] * (v * v + prm[K_CRASH_BASE]), observe(row, n_peds, prm), True
+    if math.hypot(x - goal[0], y - goal[1]) <= prm[K_GOAL_TOL]:
+        return reward, observe(row, n_peds, prm), True
+    return reward, observe(row, n_peds, prm), False
+
+
+@njit(cache=True)
+def step_all(states, action, randoms, ctx):
+    """All particles (K, D) under ``action``: (next states, rewards, observations, terminals)."""
+    k = states.shape[0]
+    nxt = states.copy()
+    rewards = np.empty(k)
+    obs = np.empty(k, np.int64)
+    term = np.empty(k, np.bool_)
+    for i in range(k):
+        rewards[i], obs[i], term[i] = advance(nxt[i], action, randoms[i], ctx)
+    return nxt, rewards, obs, term
