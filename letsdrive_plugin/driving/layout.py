@@ -10,17 +10,16 @@ from __future__ import annotations
 import numpy as np
 
 # The car's block: rear axle x, y (m), yaw (rad), speed (m/s), nearest intended-path index.
-CAR_X, CAR_Y, CAR_YAW, CAR_V, CAR_PATH_INDEX = range(5)
-CAR_COLS = 5
+CAR_COLUMNS = ("x", "y", "yaw", "v", "path_index")
+CAR_X, CAR_Y, CAR_YAW, CAR_V, CAR_PATH_INDEX = range(len(CAR_COLUMNS))
+CAR_COLS = len(CAR_COLUMNS)
 # A pedestrian's block: x, y (m), walking speed (m/s), intention (goal index, the map's stop
 # index, or EMPTY), mode (ATTENTIVE or DISTRACTED).
-PED_X, PED_Y, PED_SPEED, PED_INTENTION, PED_MODE = range(5)
-PED_COLS = 5
+PED_COLUMNS = ("x", "y", "speed", "intention", "mode")
+PED_X, PED_Y, PED_SPEED, PED_INTENTION, PED_MODE = range(len(PED_COLUMNS))
+PED_COLS = len(PED_COLUMNS)
 EMPTY = -1  # the intention of an empty slot
 ATTENTIVE, DISTRACTED = 0, 1  # modes: attentive pedestrians yield to the car, distracted ones do not
-
-CAR_COLUMNS = ("x", "y", "yaw", "v", "path_index")
-PED_COLUMNS = ("x", "y", "speed", "intention", "mode")
 
 
 def ped_base(j: int) -> int:

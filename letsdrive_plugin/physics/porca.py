@@ -17,7 +17,7 @@ Changes to ORCA (``porca-gppn-peers.md`` §2), all switchable through :class:`Po
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, fields
+from dataclasses import dataclass, fields
 
 import numpy as np
 from numba import njit
@@ -72,13 +72,37 @@ class PorcaParams:
             raise ValueError("PorcaParams: need 0 <= rho_far <= rho_near <= 1")
 
     def as_array(self) -> np.ndarray:
-        return np.array([float(v) for v in asdict(self).values()])
+        """The parameters as the float array the compiled code indexes by ``P_*``."""
+        return np.array([float(getattr(self, name)) for name in SLOTS])
 
 
-# Indices into PorcaParams.as_array(), in field order.
-(P_NDIST, P_MAXN, P_TAU, P_TAU_OBST, P_RADIUS, P_VMAX, P_VPREF, P_VEH_TAU, P_FORCE, P_RHO_NEAR,
- P_RHO_FAR, P_RHO_RANGE, P_W, P_STALL, P_RESET, P_DECAY, P_NOBACK, P_WMAX, P_SIDE_V, P_SIDE_LAT,
- P_SIDE_MARGIN, P_CAR_NDIST, P_CAR_MAXN, P_CAR_TAU, P_CAR_TAU_OBST) = range(25)
+# Indices into PorcaParams.as_array(), each looked up by the field it holds.
+SLOTS = tuple(f.name for f in fields(PorcaParams))
+P_NDIST = SLOTS.index("neighbor_dist")
+P_MAXN = SLOTS.index("max_neighbors")
+P_TAU = SLOTS.index("time_horizon")
+P_TAU_OBST = SLOTS.index("time_horizon_obst")
+P_RADIUS = SLOTS.index("radius")
+P_VMAX = SLOTS.index("max_speed")
+P_VPREF = SLOTS.index("pref_speed")
+P_VEH_TAU = SLOTS.index("vehicle_horizon_factor")
+P_FORCE = SLOTS.index("force_vehicle_dist")
+P_RHO_NEAR = SLOTS.index("rho_near")
+P_RHO_FAR = SLOTS.index("rho_far")
+P_RHO_RANGE = SLOTS.index("rho_range")
+P_W = SLOTS.index("patience_weight")
+P_STALL = SLOTS.index("stall_ratio")
+P_RESET = SLOTS.index("patience_reset_ratio")
+P_DECAY = SLOTS.index("patience_decay")
+P_NOBACK = SLOTS.index("no_backwards_patience")
+P_WMAX = SLOTS.index("max_patience_weight")
+P_SIDE_V = SLOTS.index("sidestep_speed")
+P_SIDE_LAT = SLOTS.index("sidestep_lateral")
+P_SIDE_MARGIN = SLOTS.index("sidestep_margin")
+P_CAR_NDIST = SLOTS.index("car_neighbor_dist")
+P_CAR_MAXN = SLOTS.index("car_max_neighbors")
+P_CAR_TAU = SLOTS.index("car_time_horizon")
+P_CAR_TAU_OBST = SLOTS.index("car_time_horizon_obst")
 
 
 @njit(cache=True)
