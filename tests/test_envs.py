@@ -138,6 +138,13 @@ def test_bad_config_is_one_clear_error():
         CrowdDrivingEnv({"observation": {"type": "Lidar"}})
     with pytest.raises(ValueError, match="mirror"):
         CrowdDrivingEnv({"mirror": "traci"})
+    # A typo in an observation's or action's options names the options there are.
+    with pytest.raises(ValueError, match="no option 'frame'; its options: frames, size, levels"):
+        CrowdDrivingEnv({"observation": {"type": "HistoryImage", "frame": 3}})
+    with pytest.raises(ValueError, match="no option 'pedestrian_count'.*pedestrians_count"):
+        CrowdDrivingEnv({"observation": {"type": "Kinematics", "pedestrian_count": 5}})
+    with pytest.raises(ValueError, match="Continuous has no option 'scale'; its options: none"):
+        CrowdDrivingEnv({"action": {"type": "Continuous", "scale": 2}})
 
 
 def test_async_vector_env_runs_one_sumo_per_worker():

@@ -8,7 +8,7 @@
   car's +-max_accel m/s^2 and +-max_steer rad.
 
 Ours rather than highway-env's: its action types drive its own ``Vehicle`` classes; ours
-return a (steer, accel) command for our bicycle model.
+return a :class:`Command` (steer, accel) for our bicycle model.
 """
 from __future__ import annotations
 
@@ -22,7 +22,7 @@ from .factory import build
 
 
 class ActionType:
-    def __init__(self, env, **kwargs) -> None:
+    def __init__(self, env) -> None:
         self.env = env
 
     def space(self) -> spaces.Space:

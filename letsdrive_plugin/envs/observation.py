@@ -27,7 +27,7 @@ if TYPE_CHECKING:
 class ObservationType:
     history_frames = 4  # decisions of history the env keeps for this observation
 
-    def __init__(self, env: "CrowdDrivingEnv", **kwargs) -> None:
+    def __init__(self, env: "CrowdDrivingEnv") -> None:
         self.env = env
 
     def space(self) -> spaces.Space:
@@ -41,7 +41,7 @@ class HistoryImageObservation(ObservationType):
     """The paper's H and I: pedestrians + map, intended path, car footprint over ``frames``
     decisions.  Options: ``frames`` (4), ``size`` (32), ``levels`` (5)."""
 
-    def __init__(self, env, frames: int = 4, size: int = 32, levels: int = 5, **kwargs) -> None:
+    def __init__(self, env, frames: int = 4, size: int = 32, levels: int = 5) -> None:
         super().__init__(env)
         self.layout = HistoryLayout(frames=frames, size=size, levels=levels, frame_dt=1.0 / env.config["policy_frequency"])
         self.history_frames = frames
@@ -69,7 +69,7 @@ class KinematicsObservation(ObservationType):
     FEATURES = ("presence", "x", "y", "vx", "vy", "cos_h", "sin_h")
 
     def __init__(self, env, pedestrians_count: int = 20, features: list[str] | None = None, absolute: bool = False,
-                 normalize: bool = True, scale: tuple[float, float] = (40.0, 2.0), **kwargs) -> None:
+                 normalize: bool = True, scale: tuple[float, float] = (40.0, 2.0)) -> None:
         super().__init__(env)
         self.features = list(features or self.FEATURES)
         unknown = set(self.features) - set(self.FEATURES)
