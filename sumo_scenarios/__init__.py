@@ -4,11 +4,11 @@
 >>> sc = load_scenario("cross-10")   # builds the network with netconvert on first use
 """
 from .catalog import get_map, map_sets, resolve_maps
-from .errors import MapSpecError, NetworkError, UserError
+from .errors import LetsDriveError, MapSpecError, NetworkError, UserError
 from .scenario import Scenario, load_scenario
 from .spec import Arm, MapSpec
 
 __all__ = [
-    "Arm", "MapSpec", "MapSpecError", "NetworkError", "Scenario", "UserError",
+    "Arm", "LetsDriveError", "MapSpec", "MapSpecError", "NetworkError", "Scenario", "UserError",
     "get_map", "load_scenario", "map_sets", "resolve_maps",
 ]

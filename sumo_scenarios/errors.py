@@ -1,9 +1,22 @@
-"""The one exception family users see: the CLI prints its message as a single line and exits 2."""
+"""The exceptions the project raises on purpose, at its lowest layer so that every package can
+share them (dependencies point only toward ``sumo_scenarios``).
+
+- :class:`LetsDriveError`: the base of all of them, for callers who want to catch ours only.
+- :class:`UserError` (also a ``ValueError``): bad input the user can fix — an unknown map or
+  planner, an invalid value, an unusable path; the message says what to do.  The ``letsdrive``
+  command prints it as one line and exits 2; library callers catch it like any ``ValueError``.
+- Failures that are not the user's (a planner that finds no path, say) derive from
+  :class:`LetsDriveError` alone, in the package that raises them.
+"""
 
 import argparse
 
 
-class UserError(Exception):
+class LetsDriveError(Exception):
+    """Base of the exceptions this project raises on purpose."""
+
+
+class UserError(LetsDriveError, ValueError):
     """Bad input that the user can fix; the message says what to do."""
 
 

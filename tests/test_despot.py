@@ -168,9 +168,7 @@ class GenericTag(Tag):
 
 def default_move(model, states, scenarios, depth, streams, max_policy_sim_len=90):
     s = Despot(model, DespotConfig(scenarios=len(streams[0]), trials=1, max_policy_sim_len=max_policy_sim_len))
-    s.streams = streams
-    v, a, _ = s._default_move(states, scenarios, depth)
-    return v, a
+    return s.default_move(states, scenarios, depth, streams)
 
 
 def test_tag_compiled_rollout_matches_the_generic_one():
@@ -200,7 +198,7 @@ def test_nodes_sharing_a_rollout_have_their_own_rollouts_value(sim_len, most_rol
     nodes = list(all_nodes(r.root))
     assert len(calls) < most_rolled_out * len(nodes)
     for b in nodes:
-        v, a = default_move(GenericTag(), b.states, b.scenarios, b.depth, solver.streams, sim_len)
+        v, a = default_move(GenericTag(), b.states, b.scenarios, b.depth, r.streams, sim_len)
         assert b.default_action == a and b.default_value == pytest.approx(m.discount ** b.depth * v, abs=1e-9)
 
 

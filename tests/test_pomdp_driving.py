@@ -6,14 +6,23 @@ import pytest
 
 from letsdrive_plugin.driving.actions import ACC, CUR, DEC
 from letsdrive_plugin.driving.belief import CrowdBelief
-from letsdrive_plugin.driving.hybrid_astar import plan_path
-from letsdrive_plugin.driving.layout import CAR_COLS, PED_COLS
+from letsdrive_plugin.driving.hybrid_astar import NoPathError, plan_path
+from letsdrive_plugin.driving.intended_path import IntendedPath
+from letsdrive_plugin.driving.layout import (
+    ATTENTIVE,
+    CAR_COLS,
+    DISTRACTED,
+    PED_COLS,
+    PED_X,
+    PED_Y,
+    ped_base,
+)
 from letsdrive_plugin.driving.model import CrowdDrivingPOMDP
 from letsdrive_plugin.driving.params import ModelParams
 from letsdrive_plugin.driving.rewards import Rewards
 from letsdrive_plugin.physics.vehicle import VehicleParams
 from letsdrive_plugin.planners import Observation, Task, make_planner
-from sumo_scenarios import load_scenario
+from sumo_scenarios import LetsDriveError, UserError, load_scenario
 
 SC = load_scenario("cross-10")
 VEH = VehicleParams()
@@ -156,3 +165,42 @@ def test_decoupled_planner_stops_for_a_pedestrian_standing_on_its_path():
             assert car.v < 1e-3 or not len(pedestrians_hit(car.x, car.y, car.yaw, VEH.front, VEH.rear,
                                                            VEH.half_width, ped, 0.25))
     assert braked and car.v < 0.2  # waiting in front of her
+
+
+def _walker(x, y, mode, speed=1.2, goal=0):
+    return (x, y, speed, goal, mode)
+
+
+def test_in_tree_porca_moves_attentive_pedestrians_around_the_car():
+    m = model(motion="porca")
+    heading = np.zeros((20, len(SC.ped_goals), 2))
+    heading[:, 0] = (1.0, 0.0)  # every slot's goal 0 lies due east
+    m.set_context(m.path, m.goal, heading)
+    car = (14.0, 2.5, math.pi, 1.0)  # heading west at 1 m/s
+    far = particle(car, [_walker(-12.0, 0.0, ATTENTIVE)])  # mid-road in the west arm
+    nxt, *_ = m.step(far, CUR, np.array([0.5]))
+    b = ped_base(0)
+    # Nobody near: PORCA keeps the preferred velocity, 1.2 m/s due east for 0.3 s.
+    assert nxt[0, b + PED_X: b + PED_Y + 1] == pytest.approx([-12.0 + 1.2 * 0.3, 0.0], abs=1e-9)
+    # Walking head-on at the car 2 m ahead of its bumper: the attentive pedestrian gives way,
+    # while in the goal-directed model she walks on into it.
+    ahead = particle(car, [_walker(14.0 - 3.6 - 2.0, 2.5, ATTENTIVE)])
+    porca_next, *_ = m.step(ahead, CUR, np.array([0.5]))
+    straight = 14.0 - 3.6 - 2.0 + 1.2 * 0.3
+    # (The goal-directed model's heading noise alone moves her about 0.06 m off that line.)
+    assert math.hypot(porca_next[0, b + PED_X] - straight, porca_next[0, b + PED_Y] - 2.5) > 0.2
+    distracted = particle(car, [_walker(14.0 - 3.6 - 2.0, 2.5, DISTRACTED)])
+    moved, *_ = m.step(distracted, CUR, np.array([0.5]))  # ignores the car: walks east (heading noise only)
+    assert moved[0, b + PED_X] - (14.0 - 3.6 - 2.0) > 0.3
+
+
+def test_no_path_is_a_planning_failure_and_the_intended_path_falls_back_to_a_line():
+    block = (-12.0, -12.0)  # inside a building of cross-10
+    with pytest.raises(NoPathError) as err:
+        plan_path(SC, SC.ego_starts[0], block)
+    assert isinstance(err.value, LetsDriveError) and not isinstance(err.value, UserError)
+    intended = IntendedPath(SC, VEH, np.array(block))
+    car = np.array([*SC.ego_starts[0], 0.0])
+    assert intended.update(car) == 0
+    assert np.allclose(intended.path[0, :2], car[:2]) and np.allclose(intended.path[-1, :2], block)
+    assert len(intended.remaining()) == 40

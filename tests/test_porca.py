@@ -4,7 +4,13 @@ import numpy as np
 import pytest
 
 from letsdrive_plugin.physics.orca import agent_line
-from letsdrive_plugin.physics.porca import PorcaParams, crowd_step, pedestrian_share
+from letsdrive_plugin.physics.porca import (
+    PorcaParams,
+    crowd_step,
+    pedestrian_responses,
+    pedestrian_share,
+    vehicle_velocity,
+)
 from sumo_scenarios.geometry import polygon_obstacles
 
 NO_OBSTACLES = polygon_obstacles([])
@@ -69,3 +75,37 @@ def test_parameters_are_validated():
         PorcaParams(rho_far=0.9, rho_near=0.5)
     with pytest.raises(ValueError):
         PorcaParams(radius=math.nan)
+
+
+def test_pedestrian_responses_are_the_crowd_steps_velocities_for_each_preference():
+    rng = np.random.default_rng(0)
+    pos, vel = rng.uniform(-3, 3, (6, 2)), rng.uniform(-1, 1, (6, 2))
+    patience = rng.uniform(0.2, 1.0, 6)
+    dp, dv, dr = car_discs_at(-2.0, 1.0)
+    cfg, i = PorcaParams().as_array(), 2
+    prefs = np.array([[1.2, 0.0], [0.0, -1.2], [-0.8, 0.9]])
+    before = patience.copy()
+    out = pedestrian_responses(i, prefs, pos, vel, patience, 6, dp, dv, dr, NO_OBSTACLES, cfg, 0.1)
+    assert np.array_equal(patience, before)  # the prediction changes nobody's state
+    for g, pref in enumerate(prefs):
+        p, v, pat, pr = pos.copy(), vel.copy(), patience.copy(), np.zeros((6, 2))
+        pr[i] = pref
+        crowd_step(p, v, pr, pat, 6, dp, dv, dr, NO_OBSTACLES, cfg, 0.1)
+        assert np.array_equal(out[g], v[i])
+    assert not np.allclose(out[0], out[1])
+
+
+def test_the_car_keeps_its_preferred_velocity_in_its_cone_and_yields_to_a_pedestrian():
+    dp, dv, dr = car_discs_at(0.0, 1.0)
+    cfg, cone = PorcaParams().as_array(), math.radians(30.0)
+    none = np.zeros((0, 2))
+
+    def velocity(pref, ped_pos=none, ped_vel=none):
+        return np.array(vehicle_velocity(dp, dr, dv[0], *pref, 0.0, cone, 1.5, ped_pos, ped_vel, len(ped_pos),
+                                         NO_OBSTACLES, cfg, 0.1))
+
+    assert velocity((1.5, 0.0)) == pytest.approx([1.5, 0.0], abs=1e-9)  # nothing in the way
+    turned = velocity((0.0, 1.5))  # wants to turn 90 degrees left: held to the cone's edge
+    assert math.degrees(math.atan2(turned[1], turned[0])) == pytest.approx(30.0, abs=1e-6)
+    ahead = velocity((1.5, 0.0), np.array([[6.0, 0.0]]), np.zeros((1, 2)))  # standing 2 m ahead
+    assert np.linalg.norm(ahead) < 1.0

@@ -100,9 +100,13 @@ class SearchStats:
 
 @dataclass
 class SearchResult:
+    """The chosen action, the search's statistics, its tree (``root``) and the scenarios'
+    random streams (D + 1, K) it was built on."""
+
     action: int
     stats: SearchStats
     root: BeliefNode = field(repr=False)
+    streams: np.ndarray = field(repr=False)
 
 
 class Despot:
@@ -132,6 +136,15 @@ class Despot:
         for idx in _groups(obs, ~terminal):
             value += self.gamma * self._rollout(nxt[idx], scenarios[idx], depth + 1, steps - 1)
         return value
+
+    def default_move(self, states: np.ndarray, scenarios: np.ndarray, depth: int, streams: np.ndarray
+                     ) -> tuple[float, int]:
+        """Weighted value (undiscounted to the node) and action of the default policy at a node
+        holding ``states`` of ``scenarios`` at ``depth``, on the random ``streams`` (D + 1, K)
+        of a search (:attr:`SearchResult.streams`): what that search's node got."""
+        self.streams = streams
+        value, action, _ = self._default_move(states, scenarios, depth)
+        return value, action
 
     def _default_move(self, states: np.ndarray, scenarios: np.ndarray, depth: int
                       ) -> tuple[float, int, RolloutTrace | None]:
@@ -289,7 +302,7 @@ class Despot:
         s.time_total = time.perf_counter() - wall0
         s.cpu_time = time.process_time() - cpu0
         s.time_tree = s.time_total - s.time_model - s.time_bounds
-        return SearchResult(int(action), s, root)
+        return SearchResult(int(action), s, root, self.streams)
 
 
 def _groups(obs: np.ndarray, keep: np.ndarray) -> list[np.ndarray]:

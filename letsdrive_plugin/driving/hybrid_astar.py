@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from sumo_scenarios import Scenario, UserError
+from sumo_scenarios import LetsDriveError, Scenario
 from sumo_scenarios.visibility import clearance_lookup
 
 from ..physics.vehicle import VehicleParams, bicycle_step
@@ -43,8 +43,9 @@ class HybridAStarConfig:
     sample: float = 0.25
 
 
-class NoPathError(UserError):
-    """No collision-free path between the car's pose and its goal."""
+class NoPathError(LetsDriveError, RuntimeError):
+    """No collision-free path between the car's pose and its goal (a planning failure, not
+    bad input)."""
 
 
 @njit(cache=True)

@@ -24,7 +24,7 @@ from dataclasses import fields
 
 import gymnasium as gym
 
-from sumo_scenarios import MapSpec, UserError, load_scenario, resolve_maps
+from sumo_scenarios import MapSpec, load_scenario, resolve_maps
 
 from ..driving.intended_path import IntendedPath
 from ..driving.rewards import Rewards
@@ -79,10 +79,7 @@ class CrowdDrivingEnv(gym.Env):
         cfg = {**self.config, **copy.deepcopy(config)}
         if not cfg["simulation_frequency"] >= cfg["policy_frequency"] > 0:
             raise ValueError("need simulation_frequency >= policy_frequency > 0")
-        try:
-            check_settings(cfg["mirror"], 1.0 / cfg["simulation_frequency"], cfg["duration"], cfg["goal_tolerance"])
-        except UserError as exc:
-            raise ValueError(str(exc)) from None
+        check_settings(cfg["mirror"], 1.0 / cfg["simulation_frequency"], cfg["duration"], cfg["goal_tolerance"])
         maps = cfg["maps"]
         self.map_specs: list[MapSpec] = resolve_maps(maps) if isinstance(maps, str) else \
             [s for m in maps for s in resolve_maps(m)]

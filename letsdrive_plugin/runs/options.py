@@ -28,18 +28,18 @@ def trial_budgets(spec: str | None, planners: list[str]) -> dict[str, dict]:
     if spec is None:
         return {}
     try:
-        if "=" not in spec:
-            n = int(spec)
-            out = {p: {"trials": n} for p in planners if p in SEARCH_PLANNERS}
-        else:
-            out = {}
-            for part in spec.split(","):
-                name, value = part.split("=")
-                if name.strip() not in SEARCH_PLANNERS:
-                    raise UserError(f"--trials: {name.strip()} is not a search planner ({', '.join(SEARCH_PLANNERS)})")
-                out[name.strip()] = {"trials": int(value)}
+        pairs = [(None, int(spec))] if "=" not in spec else \
+            [(name.strip(), int(value)) for name, value in (part.split("=") for part in spec.split(","))]
     except ValueError:
         raise UserError(f"--trials {spec!r}: use a number or NAME=N,NAME=N") from None
+    out = {}
+    for name, n in pairs:
+        if name is None:
+            out.update({p: {"trials": n} for p in planners if p in SEARCH_PLANNERS})
+        elif name not in SEARCH_PLANNERS:
+            raise UserError(f"--trials: {name} is not a search planner ({', '.join(SEARCH_PLANNERS)})")
+        else:
+            out[name] = {"trials": n}
     if not out:
         raise UserError(f"--trials applies to the search planners ({', '.join(SEARCH_PLANNERS)}), none of which runs here")
     if any(c["trials"] < 1 for c in out.values()):
