@@ -1,7 +1,8 @@
 """``letsdrive bench``: speed figures for BENCHMARKS.md.
 
 - ``bench porca --agents N``: microseconds per PORCA crowd step (N pedestrians and the car's
-  discs on cross-10, after warm-up; the median of repeated timed blocks).
+  discs on cross-10, after warm-up; the median of repeated timed blocks) and the crowd's mean
+  speed after them.
 - ``bench drive --peds N --mirror sumo|none``: simulated seconds per wall second of NH-PORCA
   drives (planner, crowd, collisions and the SUMO mirror all included).
 - ``bench planner --planner decoupled-pomdp|joint-pomdp --scenarios K --motion goal|porca``:
@@ -57,7 +58,10 @@ def bench_porca(agents: int, steps: int = 200, repeats: int = 7, map_name: str =
         for _ in range(steps):
             crowd_step(*run)
         times.append((time.perf_counter() - t0) / steps)
-    return {"agents": agents, "us_per_step": float(np.median(times) * 1e6), "map": map_name, "steps": steps}
+    # What the timed steps did: the crowd's mean walking speed after them (m/s).
+    speed = float(np.mean(np.hypot(*run[1].T)))
+    return {"agents": agents, "us_per_step": float(np.median(times) * 1e6), "map": map_name, "steps": steps,
+            "mean_speed": speed}
 
 
 def bench_drive(peds: int, mirror: str, drives: int = 3, map_name: str = "cross-10") -> dict:

@@ -72,4 +72,8 @@ def test_drive_renders_an_animation(cli, tmp_path):
 
 def test_bench_porca_json(cli):
     out = json.loads(cli("bench", "porca", "--agents", "20", "--steps", "20", "--json").stdout)
-    assert out["agents"] == 20 and out["us_per_step"] > 0
+    assert (out["agents"], out["steps"], out["map"]) == (20, 20, "cross-10")
+    # The timed steps moved a walking crowd (1.2 m/s preferred, at most PORCA's 2.5 m/s).
+    assert 0.6 < out["mean_speed"] <= 2.5 and 0 < out["us_per_step"] < 1e6
+    bad = cli("bench", "porca", "--agents", "0")
+    assert bad.returncode == 2 and len(bad.stderr.strip().splitlines()) == 1
