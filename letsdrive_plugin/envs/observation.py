@@ -1,7 +1,7 @@
 """Observation types of the crowd-driving env, built by ``{"type": ...}`` configs
 (:func:`observation_factory`), in the manner of highway-env's ``ObservationType``.
 
-- ``HistoryImage``: the networks' input, (9, 32, 32) float32 in [0, 1] (:mod:`..raster`).
+- ``HistoryImage``: the networks' input, (9, 32, 32) float32 in [0, 1] (:mod:`..features.raster`).
 - ``Kinematics``: a (2 + N, F) float32 table: row 0 the car, row 1 its goal, then the N
   nearest pedestrians, with features from ``presence, x, y, vx, vy, cos_h, sin_h``.
 
