@@ -49,7 +49,7 @@ def test_a_stored_sample_matches_the_drive_that_produced_it():
     steps = shard["step"]
     assert np.array_equal(shard["steer"], np.array([result.log[k].steer for k in steps], np.float32))
     assert np.array_equal(shard["accel"], np.array([result.log[k].accel for k in steps], np.float32))
-    again = drive_samples(result, load_scenario(row["map"]), manifest["samples_per_drive"], manifest["gamma"])
+    again = drive_samples(result, manifest["samples_per_drive"], manifest["gamma"])
     for key in ("images", "value", "value_discounted", "path", "car_hist"):
         assert np.array_equal(again[key], shard[key]), key
     # The image is the raster of the drive's own history at that decision.

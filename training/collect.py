@@ -52,7 +52,7 @@ from letsdrive_plugin.features.raster import (
 from letsdrive_plugin.runs.executors import Executor
 from letsdrive_plugin.runs.jobs import EpisodeJob, package_version, run_jobs
 from letsdrive_plugin.runs.records import EpisodeStore
-from sumo_scenarios import UserError, load_scenario
+from sumo_scenarios import UserError
 
 FORMAT = "letsdrive-expert-v1"
 STEER_BINS = 14  # the authors' steering classes (5 degrees each)
@@ -80,13 +80,13 @@ def pick_samples(seed: int, decisions: int, samples: int) -> np.ndarray:
     return np.sort(rng.choice(decisions, size=min(samples, decisions), replace=False))
 
 
-def drive_samples(result, scenario, samples: int, gamma: float, layout: HistoryLayout = HistoryLayout(),
+def drive_samples(result, samples: int, gamma: float, layout: HistoryLayout = HistoryLayout(),
                   rewards: Rewards = Rewards()) -> dict[str, np.ndarray]:
     """The shard arrays of a drive run with ``log_decisions`` (see the module docstring)."""
     log = result.log
     if not log:
         raise ValueError("the drive has no decision log; run it with log_decisions=True")
-    raster = HistoryRaster(scenario, layout)
+    raster = HistoryRaster(result.scenario, layout)
     cars = np.stack([d.obs.car for d in log])
     peds = np.stack([d.obs.ped_pos for d in log])
     r = np.array([rewards.of_step(d.accel, d.crash_speed) for d in log])
@@ -128,7 +128,7 @@ def collect_episode(job: EpisodeJob, samples: int = 20, gamma: float = 0.95) -> 
     ``job.output_dir`` (atomically) and return the row."""
     t0, c0 = time.perf_counter(), time.process_time()
     result = job.run(log_decisions=True)
-    data = drive_samples(result, load_scenario(job.spec), samples, gamma)
+    data = drive_samples(result, samples, gamma)
     out = shard_path(Path(job.output_dir), result.map, result.planner, result.seed)
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = out.with_name(out.name + ".tmp.npz")

@@ -49,11 +49,9 @@ def main(argv: list[str]) -> int:
     result = run_drive(config, make_planner(args.planner, **budget))
     print(json.dumps({**result.row(), "planner_config": budget}))
     if args.render:
-        from sumo_scenarios import load_scenario
-
         from .render import drive_frames, write_animation
 
         step = max(1, int(round(1.0 / (args.fps * config.sim_dt))))
-        frames = drive_frames(load_scenario(config.map), result, config.vehicle, every=step)
+        frames = drive_frames(result, config.vehicle, every=step)
         print(write_animation(frames, args.render, fps=args.fps))
     return 0

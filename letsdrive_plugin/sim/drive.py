@@ -19,7 +19,7 @@ from dataclasses import dataclass, field, fields
 
 import numpy as np
 
-from sumo_scenarios import MapSpec, UserError, load_scenario
+from sumo_scenarios import MapSpec, Scenario, UserError, load_scenario
 
 from ..physics.porca import PorcaParams
 from ..physics.vehicle import VehicleParams
@@ -109,9 +109,10 @@ class DriveResult:
     goal_arm: int
     frames: list[Frame] = field(default_factory=list, repr=False)
     log: list[Decision] = field(default_factory=list, repr=False)
+    scenario: Scenario | None = field(default=None, repr=False)  # the map driven, for renders and samples
 
     def row(self) -> dict:
-        return {f.name: getattr(self, f.name) for f in fields(self) if f.name not in ("frames", "log")}
+        return {f.name: getattr(self, f.name) for f in fields(self) if f.name not in ("frames", "log", "scenario")}
 
 
 def run_drive(config: DriveConfig, planner: Planner | None = None) -> DriveResult:
@@ -166,5 +167,5 @@ def _loop(config: DriveConfig, world: World, planner: Planner) -> DriveResult:
         time_to_goal=t if outcome.status == "success" else None, decelerations=decelerations,
         decisions=len(ms), decision_ms_mean=float(ms.mean()), decision_ms_p95=float(np.percentile(ms, 95)),
         path_length=float(world.path_length), mean_peds_near=float(np.mean(near_counts)),
-        start_arm=world.start_arm, goal_arm=world.goal_arm, frames=frames, log=log,
+        start_arm=world.start_arm, goal_arm=world.goal_arm, frames=frames, log=log, scenario=world.scenario,
     )

@@ -64,11 +64,12 @@ class TopDownView:
         return cv2.cvtColor(img, cv2.COLOR_BGR2RGB)
 
 
-def drive_frames(scenario: Scenario, result: DriveResult, vehicle: VehicleParams = VehicleParams(),
-                 px_per_m: float = 10.0, every: int = 2) -> list[np.ndarray]:
+def drive_frames(result: DriveResult, vehicle: VehicleParams = VehicleParams(), px_per_m: float = 10.0,
+                 every: int = 2) -> list[np.ndarray]:
     """RGB frames of a recorded drive, every ``every``-th step and the last."""
     if not result.frames:
         raise UserError("this drive was not recorded; run it with record=True")
+    scenario = result.scenario
     view = TopDownView(scenario, vehicle, px_per_m)
     goal = scenario.ego_goals[result.goal_arm]
     caption = f"{scenario.name} {result.planner} seed {result.seed}"
