@@ -19,6 +19,8 @@
   the largest difference from the OpenCV 1024-pixel pyramid reference.
 - ``bench env --mirror sumo|none``: env steps (decisions) per second of
   ``letsdrive/Map-v0`` with random joint actions and history-image observations.
+- ``bench nets --arch NAME``: multiply-adds per image and milliseconds per batch of 20 images
+  (a search expansion's new nodes) of a network, torch on one thread, the median of repeats.
 """
 from __future__ import annotations
 
@@ -248,6 +250,26 @@ def bench_env(mirror: str, steps: int = 600, map_name: str = "cross-10") -> dict
             "sim_seconds_per_s": done * 0.3 / wall, "observation": "HistoryImage", "map": map_name}
 
 
+def bench_nets(arch: str, batch: int = 20, repeats: int = 30) -> dict:
+    import torch
+
+    from .nets.architectures import IN_CHANNELS, count_macs, make_net
+
+    torch.set_num_threads(1)  # a planner process serves its nets on its own core
+    net = make_net(arch).eval()
+    images = torch.rand(batch, IN_CHANNELS, 32, 32)
+    times = []
+    with torch.inference_mode():
+        for k in range(repeats + 3):  # three warm-up calls
+            t0 = time.perf_counter()
+            net(images)
+            if k >= 3:
+                times.append(time.perf_counter() - t0)
+    return {"arch": arch, "macs": count_macs(net), "ms_per_batch20": float(np.median(times) * 1e3) * 20 / batch,
+            "batch": batch, "threads": 1, "runtime": f"torch {torch.__version__}",
+            "parameters": sum(p.numel() for p in net.parameters())}
+
+
 def main(argv: list[str]) -> int:
     p = ArgumentParser(prog="letsdrive bench", description="Speed benchmarks (results go to BENCHMARKS.md).")
     sub = p.add_subparsers(dest="what", required=True)
@@ -282,8 +304,18 @@ def main(argv: list[str]) -> int:
     e.add_argument("--mirror", default="sumo", choices=("sumo", "none"))
     e.add_argument("--steps", type=int, default=600)
     e.add_argument("--json", action="store_true")
+    nt = sub.add_parser("nets", help="network cost: multiply-adds and ms per batch of 20 images, one thread")
+    nt.add_argument("--arch", default="tiny", help="architecture name (letsdrive_plugin.nets.architectures.ARCHS)")
+    nt.add_argument("--json", action="store_true")
     args = p.parse_args(argv)
-    if args.what == "raster":
+    if args.what == "nets":
+        from .nets.architectures import ARCHS
+
+        if args.arch not in ARCHS:
+            p.error(f"--arch {args.arch!r}: choose from {', '.join(ARCHS)}")
+        out = bench_nets(args.arch)
+        text = f"{args.arch}: {out['macs'] / 1e6:.1f} M multiply-adds per image, {out['ms_per_batch20']:.1f} ms per 20"
+    elif args.what == "raster":
         out = bench_raster()
         text = (f"history image {out['shape']}: {out['us_per_image']:.1f} us each, {out['us_per_image_batched']:.1f} us "
                 f"batched; max difference from the pyramid reference {out['max_abs_error_vs_reference']:.1e}")

@@ -11,7 +11,7 @@ COMMANDS = {
     "drive": ("letsdrive_plugin.sim.cli", "run one seeded drive, optionally rendered to a GIF/MP4"),
     "evaluate": ("evaluation.cli", "batch-evaluate planners over map sets (resumable)"),
     "collect": ("training.cli", "collect expert demonstrations for the networks (resumable)"),
-    "bench": ("letsdrive_plugin.bench", "benchmarks: porca, drive, planner, hybrid-astar, despot, raster, env"),
+    "bench": ("letsdrive_plugin.bench", "benchmarks: porca, drive, planner, hybrid-astar, despot, raster, env, nets"),
 }
 
 

@@ -77,3 +77,11 @@ def test_bench_porca_json(cli):
     assert 0.6 < out["mean_speed"] <= 2.5 and 0 < out["us_per_step"] < 1e6
     bad = cli("bench", "porca", "--agents", "0")
     assert bad.returncode == 2 and len(bad.stderr.strip().splitlines()) == 1
+
+
+def test_bench_nets_json(cli):
+    out = json.loads(cli("bench", "nets", "--arch", "tiny", "--json").stdout)
+    assert (out["arch"], out["threads"], out["batch"]) == ("tiny", 1, 20)
+    assert 2e6 < out["macs"] < 3e6 and 0 < out["ms_per_batch20"] < 1e4
+    bad = cli("bench", "nets", "--arch", "resnet-50")
+    assert bad.returncode == 2 and "choose from tiny" in bad.stderr

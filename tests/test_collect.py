@@ -9,9 +9,10 @@ import pytest
 from conftest import kill_when_rows
 
 from letsdrive_plugin.features.raster import HistoryRaster, history_window
+from letsdrive_plugin.nets.heads import steer_bins
 from letsdrive_plugin.runs.jobs import EpisodeJob
 from sumo_scenarios import get_map, load_scenario
-from training.collect import drive_samples, returns, steer_bins
+from training.collect import drive_samples, returns
 from training.dataset import load_manifest, load_samples
 
 SAMPLE = Path(__file__).parent / "data" / "expert-sample"

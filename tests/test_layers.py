@@ -11,6 +11,7 @@ FLOORS = [
     ("letsdrive_plugin.despot", "letsdrive_plugin.physics"),
     ("letsdrive_plugin.driving",),
     ("letsdrive_plugin.features",),
+    ("letsdrive_plugin.nets",),
     ("letsdrive_plugin.planners",),
     ("letsdrive_plugin.sim",),
     ("letsdrive_plugin.envs",),

@@ -49,21 +49,13 @@ from letsdrive_plugin.features.raster import (
     HistoryRaster,
     history_window,
 )
+from letsdrive_plugin.nets.heads import steer_bins
 from letsdrive_plugin.runs.executors import Executor
 from letsdrive_plugin.runs.jobs import EpisodeJob, package_version, run_jobs
 from letsdrive_plugin.runs.records import EpisodeStore
 from sumo_scenarios import UserError
 
 FORMAT = "letsdrive-expert-v1"
-STEER_BINS = 14  # the authors' steering classes (5 degrees each)
-
-
-def steer_bins(steer: np.ndarray, max_steer: float) -> np.ndarray:
-    """Class of each front-wheel angle (rad) among ``STEER_BINS`` equal bins over +-max_steer."""
-    k = np.floor((np.asarray(steer) / max_steer + 1.0) * STEER_BINS / 2.0)
-    return np.clip(k, 0, STEER_BINS - 1).astype(np.int8)
-
-
 def returns(rewards: np.ndarray, gamma: float) -> np.ndarray:
     """Sum of ``rewards[k:]`` discounted by ``gamma`` per step, for every k."""
     out = np.empty(len(rewards))
