@@ -11,6 +11,7 @@ COMMANDS = {
     "drive": ("letsdrive_plugin.sim.cli", "run one seeded drive, optionally rendered to a GIF/MP4"),
     "evaluate": ("evaluation.cli", "batch-evaluate planners over map sets (resumable)"),
     "collect": ("training.cli", "collect expert demonstrations for the networks (resumable)"),
+    "train": ("training.cli:train_main", "train the policy and value networks on a dataset (resumable)"),
     "bench": ("letsdrive_plugin.bench", "benchmarks: porca, drive, planner, hybrid-astar, despot, raster, env, nets"),
 }
 
@@ -33,7 +34,8 @@ def main(argv: list[str] | None = None) -> int:
     from sumo_scenarios.errors import UserError
 
     try:
-        return int(import_module(COMMANDS[name][0]).main(rest) or 0)
+        module, _, function = COMMANDS[name][0].partition(":")
+        return int(getattr(import_module(module), function or "main")(rest) or 0)
     except UserError as exc:
         print(f"letsdrive {name}: error: {exc}", file=sys.stderr)
         return 2

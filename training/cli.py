@@ -1,4 +1,5 @@
-"""``letsdrive collect``: the expert on the training maps, sparse samples to disk, resumable."""
+"""``letsdrive collect`` (the expert on the training maps, sparse samples to disk, resumable)
+and ``letsdrive train`` (the networks on such a dataset, resumable)."""
 from __future__ import annotations
 
 import json
@@ -29,3 +30,11 @@ def main(argv: list[str]) -> int:
         print(json.dumps(collection_rate(rows)))
     print(f"{len(rows)}/{len(jobs)} drives in {args.out}/episodes.jsonl", file=sys.stderr)
     return 0 if len(rows) == len(jobs) else 1
+
+
+def train_main(argv: list[str]) -> int:
+    from .train import main_args, run
+
+    p = ArgumentParser(prog="letsdrive train", description="Train the policy and value networks on an expert dataset.")
+    main_args(p)
+    return run(p.parse_args(argv))

@@ -46,7 +46,10 @@ class DespotConfig:
     search is then deterministic given its seed).  max_policy_sim_len: rollout steps.
     puct: the prior bonus constant c (0 = plain DESPOT); puct_form: "ratio" for
     c pi sqrt(N_b n_b / (N_ba n_ba + 1)) (paper eq. 5, TRO code) or "numerator" for
-    c pi sqrt(N_b n_b) / (N_ba n_ba + 1) (RSS code); visit counts start at ``visit_init``."""
+    c pi sqrt(N_b n_b) / (N_ba n_ba + 1) (RSS code); visit counts start at ``visit_init``.
+    visit_bonus: 0 takes the root action with the best lower bound (when it beats the default
+    move), as DESPOT does; w > 0 takes the best lower bound + w sqrt(N_a / N_root), the visit
+    count tie-break of LeTS-Drive's code (w = 0.5 there)."""
 
     scenarios: int = 500
     depth: int = 90
@@ -58,6 +61,7 @@ class DespotConfig:
     puct: float = 0.0
     puct_form: str = "ratio"
     visit_init: float = 1.1
+    visit_bonus: float = 0.0
 
     def __post_init__(self):
         if not self.time > 0:
@@ -68,6 +72,8 @@ class DespotConfig:
             raise ValueError("DespotConfig: scenarios, depth >= 1; xi in [0, 1]; pruning >= 0")
         if self.puct_form not in PUCT_FORMS:
             raise ValueError(f"DespotConfig.puct_form must be one of {PUCT_FORMS}")
+        if self.puct < 0 or self.visit_bonus < 0:
+            raise ValueError("DespotConfig: puct and visit_bonus must be >= 0")
 
 
 class Guidance(Protocol):
@@ -290,7 +296,10 @@ class Despot:
         update_belief(tree.bf, tree.bi, tree.qf, 0, n_actions)
         root = BeliefNode(tree, 0)
         action = root.default_action
-        if root.children:
+        if root.children and cfg.visit_bonus > 0:
+            visits = max(root.visits, 1)
+            action = max(root.children, key=lambda q: q.lower + cfg.visit_bonus * np.sqrt(q.visits / visits)).action
+        elif root.children:
             best = max(root.children, key=lambda q: q.lower)
             if best.lower >= root.default_value:
                 action = best.action

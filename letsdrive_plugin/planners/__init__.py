@@ -11,11 +11,17 @@ PLANNERS = {
     "nh-porca": ("letsdrive_plugin.planners.nh_porca", "NHPorca"),
     "decoupled-pomdp": ("letsdrive_plugin.planners.pomdp", "decoupled"),
     "joint-pomdp": ("letsdrive_plugin.planners.pomdp", "joint"),
+    "lets-drive": ("letsdrive_plugin.planners.lets_drive", "lets_drive"),
+    "lets-drive-prior": ("letsdrive_plugin.planners.lets_drive", "prior_only"),
+    "lets-drive-value": ("letsdrive_plugin.planners.lets_drive", "value_only"),
+    "lets-drive-imitation": ("letsdrive_plugin.planners.lets_drive", "imitation"),
 }
 
 
 # Planners that search and so take a budget: ``trials`` (reproducible) or ``time`` (CPU s).
-SEARCH_PLANNERS = ("decoupled-pomdp", "joint-pomdp")
+SEARCH_PLANNERS = ("decoupled-pomdp", "joint-pomdp", "lets-drive", "lets-drive-prior", "lets-drive-value")
+# Planners that run the networks and so take a ``checkpoint`` (a folder from ``letsdrive train``).
+NET_PLANNERS = ("lets-drive", "lets-drive-prior", "lets-drive-value", "lets-drive-imitation")
 
 
 def make_planner(name: str, **config) -> Planner:
@@ -25,8 +31,10 @@ def make_planner(name: str, **config) -> Planner:
     module, factory = PLANNERS[name]
     try:
         return getattr(import_module(module), factory)(**config)
+    except UserError:
+        raise
     except (TypeError, ValueError) as exc:
         raise UserError(f"bad configuration for planner {name}: {exc}") from None
 
 
-__all__ = ["Command", "Observation", "PLANNERS", "Planner", "SEARCH_PLANNERS", "Task", "make_planner"]
+__all__ = ["Command", "NET_PLANNERS", "Observation", "PLANNERS", "Planner", "SEARCH_PLANNERS", "Task", "make_planner"]

@@ -14,7 +14,7 @@ from dataclasses import dataclass, fields, replace
 
 import numpy as np
 
-from ..despot import Despot, DespotConfig
+from ..despot import Despot, DespotConfig, Guidance
 from ..driving.actions import acceleration, joint_command
 from ..driving.belief import BeliefParams, CrowdBelief
 from ..driving.intended_path import IntendedPath
@@ -42,10 +42,11 @@ class POMDPPlannerConfig:
     motion_model: str = "porca"
 
     @classmethod
-    def from_flat(cls, **options) -> "POMDPPlannerConfig":
-        """Build from flat options, e.g. ``trials=100, scenarios=5, motion_model="goal"``."""
+    def from_flat(cls, base: DespotConfig = DRIVING_SEARCH, **options) -> "POMDPPlannerConfig":
+        """Build from flat options, e.g. ``trials=100, scenarios=5, motion_model="goal"``, the
+        search's overriding those of ``base``."""
         search = {k: options.pop(k) for k in list(options) if k in {f.name for f in fields(DespotConfig)}}
-        return cls(search=replace(DRIVING_SEARCH, **search), **options)
+        return cls(search=replace(base, **search), **options)
 
 
 class POMDPPlanner(Planner):
@@ -62,16 +63,24 @@ class POMDPPlanner(Planner):
         c = self.config
         self.params = ModelParams(dt=self.decision_period, motion_model=c.motion_model)
         self.model = CrowdDrivingPOMDP(task.scenario, task.vehicle, self.joint, self.params, self.rewards, self.porca)
-        self.solver = Despot(self.model, c.search)
+        self.solver = Despot(self.model, c.search, self.guidance(task))
         self.belief = CrowdBelief(task.scenario, self.porca, task.vehicle, self.belief_params)
         self.rng = np.random.default_rng(task.seed)
         self.intended = IntendedPath(task.scenario, task.vehicle, task.goal, c.replan_offset)
+
+    def guidance(self, task: Task) -> Guidance | None:
+        """What guides the search (none: plain DESPOT)."""
+        return None
+
+    def observe(self, obs: Observation, path: np.ndarray) -> None:
+        """What a decision learns before its search: the belief over the pedestrians."""
+        self.belief.update(obs.time, obs.car, obs.ped_pos, obs.ped_vel)
 
     def act(self, obs: Observation) -> Command:
         car = obs.car
         idx = self.intended.update(car)
         path = self.intended.path
-        self.belief.update(obs.time, car, obs.ped_pos, obs.ped_vel)
+        self.observe(obs, path)
         row = np.array([car[0], car[1], car[2], car[3], idx], float)
         states, dirs = self.belief.sample(row, self.config.search.scenarios, self.params.n_peds, self.rng)
         self.model.set_context(path, self.task.goal, dirs)

@@ -36,12 +36,12 @@ class EpisodeJob:
     n_peds: int = 30
     max_time: float = 120.0
     output_dir: str | None = None
-    planner_config: tuple[tuple[str, float], ...] = ()
+    planner_config: tuple[tuple[str, float | str], ...] = ()
 
     @property
     def settings(self) -> str:
         """The settings that change a drive's outcome (the mirror does not)."""
-        extra = "".join(f",{k}={v:g}" for k, v in self.planner_config)
+        extra = "".join(f",{k}={v:g}" if isinstance(v, (int, float)) else f",{k}={v}" for k, v in self.planner_config)
         return f"peds={self.n_peds},max_time={self.max_time:g}{extra}"
 
     def key(self) -> tuple:

@@ -6,7 +6,7 @@ import argparse
 
 from sumo_scenarios import UserError, load_scenario, resolve_maps
 
-from ..planners import PLANNERS, SEARCH_PLANNERS
+from ..planners import NET_PLANNERS, PLANNERS, SEARCH_PLANNERS
 from .jobs import EpisodeJob, make_jobs
 
 
@@ -20,7 +20,23 @@ def add_batch_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--mirror", default="sumo", choices=("sumo", "none"))
     p.add_argument("--trials", default=None,
                    help="search planners' trials per decision: N for all, or NAME=N,NAME=N (reproducible rows)")
+    p.add_argument("--checkpoint", default=None, metavar="DIR",
+                   help="the networks' checkpoint for the LeTS-Drive planners (default: the shipped one)")
     p.add_argument("--no-progress", action="store_true")
+
+
+def checkpoint_configs(checkpoint: str | None, planners: list[str]) -> dict[str, dict]:
+    """``--checkpoint`` as {planner: {"checkpoint": path}} for the planners that run the
+    networks, checked once here (one clear error before any drive)."""
+    if checkpoint is None:
+        return {}
+    nets = [p for p in planners if p in NET_PLANNERS]
+    if not nets:
+        raise UserError(f"--checkpoint applies to the planners with networks ({', '.join(NET_PLANNERS)}), none of which runs here")
+    from ..nets.checkpoint import load_checkpoint
+
+    load_checkpoint(checkpoint)
+    return {p: {"checkpoint": str(checkpoint)} for p in nets}
 
 
 def trial_budgets(spec: str | None, planners: list[str]) -> dict[str, dict]:
@@ -56,6 +72,8 @@ def batch_jobs(args: argparse.Namespace, planners: list[str], output_dir: str | 
         if name not in PLANNERS:
             raise UserError(f"unknown planner {name!r}; known planners: {', '.join(PLANNERS)}")
     configs = trial_budgets(args.trials, planners)
+    for name, extra in checkpoint_configs(args.checkpoint, planners).items():
+        configs[name] = {**configs.get(name, {}), **extra}
     maps = resolve_maps(args.maps)
     for spec in maps:
         load_scenario(spec)

@@ -21,6 +21,8 @@ def drive_parser() -> ArgumentParser:
     p.add_argument("--stop-on-collision", action="store_true", help="end the drive at the first collision")
     p.add_argument("--trials", type=int, default=None, help="search planners: trials per decision (reproducible)")
     p.add_argument("--budget", type=float, default=None, help="search planners: CPU seconds per decision")
+    p.add_argument("--checkpoint", default=None, metavar="DIR",
+                   help="LeTS-Drive planners: the networks' checkpoint (default: the shipped one)")
     p.add_argument("--render", default=None, metavar="FILE", help="write an animation (.gif or .mp4)")
     p.add_argument("--fps", type=float, default=10.0, help="animation frames per second")
     return p
@@ -41,11 +43,16 @@ def main(argv: list[str]) -> int:
         raise UserError(str(exc)) from None
     if args.render and not args.render.lower().endswith((".gif", ".mp4")):
         raise UserError(f"--render {args.render}: use a .gif or .mp4 file name")
-    from ..planners import SEARCH_PLANNERS, make_planner
+    from ..planners import NET_PLANNERS, SEARCH_PLANNERS, make_planner
 
     budget = {k: v for k, v in (("trials", args.trials), ("time", args.budget)) if v is not None}
     if budget and args.planner not in SEARCH_PLANNERS:
         raise UserError(f"--trials/--budget apply to the search planners ({', '.join(SEARCH_PLANNERS)}), not {args.planner}")
+    if args.checkpoint is not None:
+        if args.planner not in NET_PLANNERS:
+            raise UserError(f"--checkpoint applies to the planners with networks ({', '.join(NET_PLANNERS)}), "
+                            f"not {args.planner}")
+        budget["checkpoint"] = args.checkpoint
     result = run_drive(config, make_planner(args.planner, **budget))
     print(json.dumps({**result.row(), "planner_config": budget}))
     if args.render:

@@ -1,0 +1,166 @@
+"""LeTS-Drive (paper §IV): the joint-action DESPOT guided by the learned policy and value nets,
+and LeTS-Drive-Imitation, the policy net alone.
+
+- ``lets-drive``: the joint planner's model and reward (45 actions); every expansion's new belief
+  nodes are drawn as history images (each node's first scenario, its ancestors' states of that
+  scenario, then the real history before the search) and go through the nets in one batch; the
+  policy is the PUCT prior (c = 2, the RSS code's form with scenario-weighted counts) and the
+  value (x 10) each new node's lower bound and default value, with the prior's best action as
+  its default move (eq. 6); the root action is the best lower bound plus the RSS code's visit
+  tie-break 0.5 sqrt(N_a / N).  ``prior=False`` / ``value=False`` switch either part off.
+- ``lets-drive-imitation``: at 3 Hz, the policy net's most likely steering bin (its centre
+  angle) and acceleration, on the same Hybrid A* path input.
+
+Both take ``checkpoint`` (a folder from ``letsdrive train``; default: the one shipped with the
+package).  The nets run on one thread: a planner process serves its own search.
+"""
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import torch
+
+from ..driving.actions import ACC, CUR, DEC, acceleration
+from ..driving.layout import CAR_PATH_INDEX, state_history
+from ..features.raster import History, HistoryLayout, HistoryRaster
+from ..nets.checkpoint import load_checkpoint
+from ..nets.heads import STEER_BINS, VALUE_SCALE, joint_prior
+from .base import Command, Observation, Planner, Task
+from .pomdp import DRIVING_SEARCH, POMDPPlanner, POMDPPlannerConfig
+
+GUIDED_SEARCH = replace(DRIVING_SEARCH, puct=2.0, puct_form="numerator", visit_bonus=0.5)
+
+
+class NetGuidance:
+    """The nets as the solver's :class:`~letsdrive_plugin.despot.Guidance`: one forward pass
+    per expansion, over all of its new nodes (``calls`` counts them)."""
+
+    def __init__(self, net: torch.nn.Module, raster: HistoryRaster, n_peds: int, prior: bool = True,
+                 value: bool = True):
+        self.net, self.raster, self.n_peds = net, raster, n_peds
+        self.use_prior, self.use_value = prior, value
+        self.calls = 0
+        self._last = None
+
+    def set_context(self, cars: np.ndarray, peds: np.ndarray, path: np.ndarray) -> None:
+        """The real history before the search, newest first (cars (T, 3), peds (T, M, 2)), and
+        the intended path (P, >=2) the nodes' path indices point into."""
+        self.cars, self.peds, self.path = cars, peds, np.ascontiguousarray(path[:, :2])
+
+    def images(self, nodes) -> np.ndarray:
+        """(n, 9, 32, 32) history images of the nodes."""
+        frames = self.raster.layout.frames
+        width = max(self.n_peds, self.peds.shape[1])
+        cars = np.empty((len(nodes), frames, 3))
+        peds = np.full((len(nodes), frames, width, 2), np.inf)
+        starts = np.empty(len(nodes), np.int64)
+        for i, node in enumerate(nodes):
+            scenario, rows, b = node.scenarios[0], [], node
+            while b is not None and len(rows) < frames:
+                rows.append(b.states[np.flatnonzero(b.scenarios == scenario)[0]])
+                b = b.parent.parent if b.parent is not None else None
+            c, p = state_history(np.array(rows), self.n_peds)
+            k = len(rows)
+            cars[i, :k], peds[i, :k, :self.n_peds] = c, p
+            older = np.minimum(np.arange(1, frames - k + 1), len(self.cars) - 1)  # the real frames before the root
+            cars[i, k:], peds[i, k:, :self.peds.shape[1]] = self.cars[older], self.peds[older]
+            starts[i] = int(rows[0][CAR_PATH_INDEX])
+        return self.raster.images(cars, peds, self.path, starts)
+
+    def _outputs(self, nodes) -> tuple[np.ndarray, np.ndarray]:
+        # The solver asks for the value, then the prior, of the same new nodes: one pass serves both.
+        key = (nodes[0].tree, nodes[0].index, len(nodes))
+        if self._last is None or self._last[0][0] is not key[0] or self._last[0][1:] != key[1:]:
+            with torch.inference_mode():
+                steer, accel, value = self.net(torch.from_numpy(self.images(nodes)))
+            self._last = (key, joint_prior(steer.numpy(), accel.numpy()), value.numpy().astype(float) * VALUE_SCALE)
+            self.calls += 1
+        return self._last[1], self._last[2]
+
+    def prior(self, nodes):
+        return self._outputs(nodes)[0] if self.use_prior else None
+
+    def value(self, nodes):
+        if not self.use_value:
+            return None
+        prior, value = self._outputs(nodes)
+        return value, prior.argmax(axis=1)
+
+
+class LetsDrive(POMDPPlanner):
+    """The guided joint-action planner; ``prior`` / ``value`` switch the nets' parts."""
+
+    def __init__(self, config: POMDPPlannerConfig, checkpoint: str | None = None, prior: bool = True,
+                 value: bool = True):
+        super().__init__(True, config)
+        self.net, self.manifest = load_checkpoint(checkpoint)
+        self.use_prior, self.use_value = prior, value
+
+    def guidance(self, task: Task) -> NetGuidance:
+        torch.set_num_threads(1)
+        layout = HistoryLayout(frame_dt=self.decision_period)
+        self.history = History(layout.frames)
+        self.nets = NetGuidance(self.net, HistoryRaster(task.scenario, layout, task.vehicle), self.params.n_peds,
+                                self.use_prior, self.use_value)
+        return self.nets
+
+    def observe(self, obs: Observation, path: np.ndarray) -> None:
+        super().observe(obs, path)
+        self.history.push(obs.car, obs.ped_pos)
+        self.nets.set_context(*self.history.arrays(), path)
+
+
+class LetsDriveImitation(Planner):
+    """The policy net alone: its most likely steering bin and acceleration, at 3 Hz."""
+
+    name = "lets-drive-imitation"
+
+    def __init__(self, checkpoint: str | None = None, rate_hz: float = 3.0):
+        self.net, self.manifest = load_checkpoint(checkpoint)
+        self.decision_period = 1.0 / rate_hz
+
+    def reset(self, task: Task) -> None:
+        from ..driving.intended_path import IntendedPath
+
+        super().reset(task)
+        torch.set_num_threads(1)
+        self.layout = HistoryLayout(frame_dt=self.decision_period)
+        self.raster = HistoryRaster(task.scenario, self.layout, task.vehicle)
+        self.history = History(self.layout.frames)
+        self.intended = IntendedPath(task.scenario, task.vehicle, task.goal)
+
+    def act(self, obs: Observation) -> Command:
+        self.history.push(obs.car, obs.ped_pos)
+        self.intended.update(obs.car)
+        image = self.raster.image(*self.history.arrays(), self.intended.remaining())
+        with torch.inference_mode():
+            steer, accel, _ = self.net(torch.from_numpy(image[None]))
+        veh = self.task.vehicle
+        k = int(steer.argmax())
+        angle = ((k + 0.5) / STEER_BINS * 2.0 - 1.0) * veh.max_steer
+        acc_id = (CUR, ACC, DEC)[int(accel.argmax())]
+        return Command(float(angle), acceleration(acc_id, veh))
+
+    def intended_path(self) -> np.ndarray | None:
+        return self.intended.remaining()
+
+
+def lets_drive(checkpoint: str | None = None, prior: bool = True, value: bool = True, **options) -> LetsDrive:
+    planner = LetsDrive(POMDPPlannerConfig.from_flat(GUIDED_SEARCH, **options), checkpoint, prior, value)
+    planner.name = "lets-drive" if prior and value else ("lets-drive-prior" if prior else "lets-drive-value")
+    return planner
+
+
+def prior_only(**options) -> LetsDrive:
+    """The ablation with the policy prior and without the value net."""
+    return lets_drive(value=False, **options)
+
+
+def value_only(**options) -> LetsDrive:
+    """The ablation with the value net and without the policy prior."""
+    return lets_drive(prior=False, **options)
+
+
+def imitation(checkpoint: str | None = None, **options) -> LetsDriveImitation:
+    return LetsDriveImitation(checkpoint, **options)

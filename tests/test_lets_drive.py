@@ -1,0 +1,144 @@
+"""LeTS-Drive: training on the committed sample, checkpoints, and the nets inside the search."""
+import json
+import math
+
+import numpy as np
+import pytest
+import torch
+
+from letsdrive_plugin.despot import Despot, DespotConfig
+from letsdrive_plugin.driving.model import CrowdDrivingPOMDP
+from letsdrive_plugin.driving.params import ModelParams
+from letsdrive_plugin.features.raster import HistoryLayout
+from letsdrive_plugin.nets.architectures import make_net
+from letsdrive_plugin.nets.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
+from letsdrive_plugin.planners import Observation, Task, make_planner
+from letsdrive_plugin.sim.drive import DriveConfig, run_drive
+from sumo_scenarios import UserError, load_scenario
+from training.train import train
+
+DATA = "tests/data/expert-sample"
+
+
+@pytest.fixture(scope="module")
+def checkpoint(tmp_path_factory):
+    out = tmp_path_factory.mktemp("ckpt")
+    result = train(DATA, out, "tiny", epochs=3, progress=False)
+    return out, result
+
+
+def test_training_lowers_the_loss_and_resumes(checkpoint, tmp_path):
+    out, result = checkpoint
+    lines = (out / "metrics.csv").read_text().splitlines()
+    rows = [dict(zip(lines[0].split(","), map(float, r.split(",")))) for r in lines[1:]]
+    assert len(rows) == 3 and rows[-1]["train_loss"] < rows[0]["train_loss"]
+    assert (out / "curves.png").stat().st_size > 1000
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["dataset"]["hash"] == result["dataset"]["hash"] and manifest["layout"]["channels"] == 9
+    # Killed after two epochs and rerun: the same third epoch as the uninterrupted run.
+    train(DATA, tmp_path, "tiny", epochs=2, progress=False)
+    again = train(DATA, tmp_path, "tiny", epochs=3, progress=False)
+    assert again["epochs_run"] == 3 and again["best"]["val_loss"] == pytest.approx(result["best"]["val_loss"], abs=1e-6)
+
+
+def test_a_checkpoint_round_trips_and_bad_ones_are_one_clear_error(checkpoint, tmp_path):
+    out, _ = checkpoint
+    net, manifest = load_checkpoint(out)
+    trained, _ = load_checkpoint(out)
+    x = torch.rand(3, 9, 32, 32)
+    with torch.no_grad():
+        assert all(torch.equal(a, b) for a, b in zip(net(x), trained(x)))
+    with pytest.raises(CheckpointError, match="trained on other images.*frames=4.*frames=3"):
+        load_checkpoint(out, HistoryLayout(frames=3))
+    with pytest.raises(CheckpointError, match="no manifest.json"):
+        load_checkpoint(tmp_path)
+    bad = tmp_path / "corrupt"
+    save_checkpoint(make_net("tiny"), bad)
+    (bad / "model.pt").write_bytes(b"not a torch file")
+    with pytest.raises(CheckpointError, match="model.pt"):
+        load_checkpoint(bad)
+    other = tmp_path / "other"
+    save_checkpoint(make_net("trunk"), other)
+    m = json.loads((other / "manifest.json").read_text())
+    m["config"] = json.loads((out / "manifest.json").read_text())["config"]
+    (other / "manifest.json").write_text(json.dumps(m))
+    with pytest.raises(CheckpointError, match="does not load into its manifest's architecture"):
+        load_checkpoint(other)
+    assert issubclass(CheckpointError, UserError)
+
+
+SC = load_scenario("cross-10")
+
+
+def _task():
+    from letsdrive_plugin.physics.vehicle import VehicleParams
+
+    return Task(SC, VehicleParams(), SC.ego_goals[2].copy(), SC.ego_goal_node(2), 7)
+
+
+def _obs(t=0.0):
+    x, y, yaw = SC.ego_starts[0]
+    peds = np.random.default_rng(3).uniform((-15, -15), (5, 15), (25, 2))  # none within 8 m of the car
+    return Observation(t, np.array([x, y, yaw, 1.0]), peds, np.zeros_like(peds), SC.ego_goals[2].copy())
+
+
+def test_the_guided_search_calls_the_nets_once_per_expansion_with_all_new_nodes(checkpoint):
+    out, _ = checkpoint
+    # (value=False: an undertrained value net may exceed the upper bound and close the root's gap.)
+    planner = make_planner("lets-drive", checkpoint=str(out), trials=15, value=False)
+    planner.reset(_task())
+    seen = []
+    forward = planner.nets.net.forward
+    planner.nets.net.forward = lambda x: seen.append(len(x)) or forward(x)
+    expansions = []
+    expand = planner.solver._expand
+    planner.solver._expand = lambda node: expansions.append(node) or expand(node)
+    planner.act(_obs())
+    assert len(expansions) >= 2 and planner.nets.calls == len(seen) == len(expansions) + 1  # the root, then one each
+    assert seen[0] == 1 and max(seen[1:]) > 1  # all of an expansion's new nodes in one batch
+
+
+def test_value_net_output_lands_in_the_new_nodes_lower_bounds(checkpoint):
+    out, _ = checkpoint
+    planner = make_planner("lets-drive", checkpoint=str(out), trials=3, prior=False)
+    planner.reset(_task())
+    planner.act(_obs())
+    from letsdrive_plugin.despot.tree import BeliefNode
+
+    root = BeliefNode(planner.solver.tree, 0)
+    with torch.no_grad():
+        value = float(planner.nets.net(torch.from_numpy(planner.nets.images([root])))[2][0]) * 10.0
+    assert root.weight == pytest.approx(1.0) and root.default_value == pytest.approx(value, rel=1e-5)
+
+
+def test_a_one_hot_prior_leads_the_first_trials(checkpoint):
+    out, _ = checkpoint
+    planner = make_planner("lets-drive", checkpoint=str(out), trials=4, value=False)
+    planner.reset(_task())
+    favourite = 7 * 3 + 1  # straight on, accelerate
+    one_hot = np.full(45, 1e-6)
+    one_hot[favourite] = 1.0
+    planner.nets.prior = lambda nodes: np.tile(one_hot / one_hot.sum(), (len(nodes), 1))
+    planner.act(_obs())
+    root = planner.solver.tree
+    from letsdrive_plugin.despot.tree import BeliefNode
+
+    visits = [q.visits for q in BeliefNode(root, 0).children]
+    assert int(np.argmax(visits)) == favourite
+
+
+def test_lets_drive_with_a_trial_budget_replays_bit_for_bit(checkpoint):
+    out, _ = checkpoint
+    rows = [run_drive(DriveConfig(map="cross-16", planner="lets-drive", seed=52, mirror="none", max_time=6.0),
+                      make_planner("lets-drive", checkpoint=str(out), trials=5)).row() for _ in range(2)]
+    for r in rows:
+        r.pop("decision_ms_mean"), r.pop("decision_ms_p95")
+    assert rows[0] == rows[1] and rows[0]["decisions"] > 10
+
+
+def test_imitation_drives_with_the_policy_net(checkpoint):
+    out, _ = checkpoint
+    result = run_drive(DriveConfig(map="cross-16", planner="lets-drive-imitation", seed=52, mirror="none", max_time=4.0),
+                       make_planner("lets-drive-imitation", checkpoint=str(out)))
+    assert result.decisions >= 10 and result.time == pytest.approx(4.0) or result.outcome != "timeout"
+    assert math.isfinite(result.path_length)

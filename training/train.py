@@ -1,0 +1,205 @@
+"""Network training (paper §IV-B): imitate the expert's steering and acceleration and learn the
+value of its drives, on a dataset from :mod:`training.collect`.
+
+Losses as the authors' (``authors-code-facts.md`` §3.2): cross-entropy on the 14 steering
+classes, cross-entropy on the three accelerations, mean squared error on the value / 10; total
+(2 steer + accel + value) / 4.  Adam, the learning rate cut by 0.3 when the validation loss
+stalls for two epochs, early stopping after ``patience`` epochs without improvement.  The
+validation split is by drive, never by sample.  Only collision-free drives, as the authors,
+unless ``collision_free=False``.
+
+An output folder holds the best epoch's checkpoint (``model.pt`` + ``manifest.json``,
+:mod:`letsdrive_plugin.nets.checkpoint`), ``metrics.csv`` (one row per epoch), ``curves.png``
+and ``last.pt``, the state to resume from: rerunning the same command continues after the last
+finished epoch.  With the same seed and data, training is deterministic.
+"""
+from __future__ import annotations
+
+import csv
+import hashlib
+import json
+import math
+import os
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from sumo_scenarios import UserError
+
+from .dataset import load_manifest, load_samples
+
+METRICS = ("epoch", "train_loss", "val_loss", "val_steer_acc", "val_accel_acc", "val_value_mae", "lr", "seconds")
+
+
+def dataset_hash(root: Path) -> str:
+    """sha256 of the dataset's manifest and drive index (what identifies its samples)."""
+    h = hashlib.sha256()
+    for name in ("manifest.json", "episodes.jsonl"):
+        h.update((Path(root) / name).read_bytes())
+    return h.hexdigest()
+
+
+def split_by_drive(maps: np.ndarray, seeds: np.ndarray, val_fraction: float, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    """Sample indices of the training and validation drives (at least one drive each)."""
+    drives = sorted(set(zip(maps.tolist(), seeds.tolist())))
+    if len(drives) < 2:
+        raise UserError("training needs at least two drives (one to validate on)")
+    order = np.random.default_rng(seed).permutation(len(drives))
+    n_val = min(max(1, int(round(val_fraction * len(drives)))), len(drives) - 1)
+    val = {drives[i] for i in order[:n_val]}
+    is_val = np.array([d in val for d in zip(maps.tolist(), seeds.tolist())])
+    return np.flatnonzero(~is_val), np.flatnonzero(is_val)
+
+
+def _losses(net, images, steer, accel, value, torch):
+    s, a, v = net(images)
+    ce = torch.nn.functional.cross_entropy
+    parts = (ce(s, steer), ce(a, accel), torch.mean((v - value) ** 2))
+    return (2 * parts[0] + parts[1] + parts[2]) / 4, (s, a, v)
+
+
+def plot_curves(rows: list[dict], path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    epochs = [r["epoch"] for r in rows]
+    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(10, 3.8))
+    ax1.plot(epochs, [r["train_loss"] for r in rows], label="train")
+    ax1.plot(epochs, [r["val_loss"] for r in rows], label="validation")
+    ax1.set(xlabel="epoch", ylabel="loss", title="(2 steer + accel + value) / 4")
+    ax1.legend()
+    ax2.plot(epochs, [r["val_steer_acc"] for r in rows], label="steering top-1")
+    ax2.plot(epochs, [r["val_accel_acc"] for r in rows], label="acceleration top-1")
+    ax2.set(xlabel="epoch", ylabel="validation accuracy", ylim=(0, 1))
+    ax2.legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
+def train(data: Path, out: Path, arch: str = "tiny", epochs: int = 50, batch: int = 128, lr: float = 1e-3,
+          seed: int = 0, val_fraction: float = 0.1, patience: int = 5, collision_free: bool = True,
+          threads: int = 1, progress: bool = True) -> dict:
+    """Train (or resume) a net; returns the best epoch's metrics."""
+    import torch
+    from tqdm import tqdm
+
+    from letsdrive_plugin.features.raster import HistoryLayout
+    from letsdrive_plugin.nets.architectures import make_net
+    from letsdrive_plugin.nets.checkpoint import save_checkpoint
+    from letsdrive_plugin.nets.heads import VALUE_SCALE
+
+    if epochs < 1 or batch < 1 or not lr > 0 or not 0 < val_fraction < 1 or patience < 1 or threads < 1:
+        raise UserError("--epochs, --batch, --patience, --workers >= 1, --lr > 0, validation fraction in (0, 1)")
+    data, out = Path(data), Path(out)
+    manifest = load_manifest(data)
+    layout = HistoryLayout(**{k: tuple(v) if isinstance(v, list) else v for k, v in manifest["layout"].items()})
+    samples = load_samples(data, collision_free=collision_free)
+    train_idx, val_idx = split_by_drive(samples["map"], samples["seed"], val_fraction, seed)
+    torch.set_num_threads(threads)
+    torch.manual_seed(seed)
+    images = torch.from_numpy(samples["images"].astype(np.float32))
+    steer = torch.from_numpy(samples["steer_bin"].astype(np.int64))
+    accel = torch.from_numpy(samples["acc_id"].astype(np.int64))
+    value = torch.from_numpy(samples["value"].astype(np.float32) / VALUE_SCALE)
+    net = make_net(arch)
+    opt = torch.optim.Adam(net.parameters(), lr=lr)
+    sched = torch.optim.lr_scheduler.ReduceLROnPlateau(opt, factor=0.3, patience=2, threshold=1e-2)
+    out.mkdir(parents=True, exist_ok=True)
+    state_file, metrics_file = out / "last.pt", out / "metrics.csv"
+    rows, best, start, stale = [], None, 1, 0
+    rng = torch.Generator().manual_seed(seed)
+    if state_file.exists():
+        state = torch.load(state_file, weights_only=False)
+        if state["arch"] != arch or state["dataset"] != dataset_hash(data):
+            raise UserError(f"{out} holds a run of another architecture or dataset; use a new --out")
+        net.load_state_dict(state["net"])
+        opt.load_state_dict(state["opt"])
+        sched.load_state_dict(state["sched"])
+        rng.set_state(state["rng"])
+        rows, best, stale, start = state["rows"], state["best"], state["stale"], state["epoch"] + 1
+    info = {"dataset": {"path": str(data), "hash": dataset_hash(data), "samples": len(steer),
+                        "train_samples": len(train_idx), "val_samples": len(val_idx),
+                        "collision_free": collision_free},
+            "training": {"arch": arch, "batch": batch, "lr": lr, "seed": seed, "val_fraction": val_fraction,
+                         "epochs": epochs, "patience": patience}}
+    for epoch in range(start, epochs + 1):
+        if stale >= patience:
+            break
+        t0 = time.perf_counter()
+        net.train()
+        order = torch.from_numpy(train_idx)[torch.randperm(len(train_idx), generator=rng)]
+        total, count = 0.0, 0
+        bar = tqdm(range(0, len(order), batch), desc=f"epoch {epoch}/{epochs}", disable=not progress,
+                   file=sys.stderr, leave=False, dynamic_ncols=True)
+        for i in bar:
+            b = order[i:i + batch]
+            loss, _ = _losses(net, images[b], steer[b], accel[b], value[b], torch)
+            opt.zero_grad()
+            loss.backward()
+            opt.step()
+            total += loss.item() * len(b)
+            count += len(b)
+        net.eval()
+        with torch.no_grad():
+            v = torch.from_numpy(val_idx)
+            val_loss, (s, a, pv) = _losses(net, images[v], steer[v], accel[v], value[v], torch)
+        row = {"epoch": epoch, "train_loss": total / count, "val_loss": float(val_loss),
+               "val_steer_acc": float((s.argmax(1) == steer[v]).float().mean()),
+               "val_accel_acc": float((a.argmax(1) == accel[v]).float().mean()),
+               "val_value_mae": float((pv - value[v]).abs().mean()) * VALUE_SCALE,
+               "lr": opt.param_groups[0]["lr"], "seconds": time.perf_counter() - t0}
+        sched.step(row["val_loss"])
+        rows.append(row)
+        if best is None or row["val_loss"] < best["val_loss"] - 1e-9:
+            best, stale = row, 0
+            save_checkpoint(net, out, layout, metrics=best, **info)
+        else:
+            stale += 1
+        tmp = out / "last.pt.tmp"
+        torch.save({"arch": arch, "dataset": info["dataset"]["hash"], "net": net.state_dict(), "opt": opt.state_dict(),
+                    "sched": sched.state_dict(), "rng": rng.get_state(), "rows": rows, "best": best, "stale": stale,
+                    "epoch": epoch}, tmp)
+        os.replace(tmp, state_file)
+        with open(metrics_file, "w", newline="") as f:
+            w = csv.DictWriter(f, METRICS)
+            w.writeheader()
+            w.writerows(rows)
+        plot_curves(rows, out / "curves.png")
+        if progress:
+            print(f"epoch {epoch}: train {row['train_loss']:.4f} val {row['val_loss']:.4f} "
+                  f"steer {row['val_steer_acc']:.3f} accel {row['val_accel_acc']:.3f} "
+                  f"value MAE {row['val_value_mae']:.2f}", file=sys.stderr)
+    if best is None or not math.isfinite(best["val_loss"]):
+        raise UserError("training produced no usable epoch")
+    return {"best": best, "epochs_run": len(rows), "out": str(out), **info}
+
+
+def main_args(p) -> None:
+    p.add_argument("--data", required=True, help="dataset folder written by letsdrive collect")
+    p.add_argument("--out", required=True, help="checkpoint folder (model.pt, manifest.json, metrics.csv, curves.png)")
+    p.add_argument("--arch", default="tiny", help="network architecture (letsdrive bench nets --arch NAME)")
+    p.add_argument("--epochs", type=int, default=50, help="most epochs (default 50)")
+    p.add_argument("--batch", type=int, default=128, help="samples per step (default 128)")
+    p.add_argument("--lr", type=float, default=1e-3, help="Adam's learning rate (default 1e-3)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the split, the initial weights and the batches")
+    p.add_argument("--patience", type=int, default=5, help="epochs without a better validation loss before stopping")
+    p.add_argument("--all-drives", action="store_true", help="train on drives with collisions too")
+    p.add_argument("--workers", type=int, default=1, help="torch threads (default 1)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar and no per-epoch line on stderr")
+
+
+def run(args) -> int:
+    from letsdrive_plugin.nets.architectures import ARCHS
+
+    if args.arch not in ARCHS:
+        raise UserError(f"--arch {args.arch!r}: choose from {', '.join(ARCHS)}")
+    result = train(Path(args.data), Path(args.out), args.arch, args.epochs, args.batch, args.lr, args.seed,
+                   patience=args.patience, collision_free=not args.all_drives, threads=args.workers,
+                   progress=not args.no_progress)
+    print(json.dumps(result))
+    return 0
