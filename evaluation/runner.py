@@ -10,7 +10,7 @@ import numpy as np
 
 from letsdrive_plugin.runs.executors import Executor
 from letsdrive_plugin.runs.jobs import EpisodeJob, run_jobs
-from letsdrive_plugin.runs.records import EpisodeStore
+from letsdrive_plugin.runs.records import EpisodeStore, RunLock, check_settings
 
 from .report import write_summary
 
@@ -40,12 +40,22 @@ def save_trajectory(result, folder: Path) -> Path:
     return path
 
 
+def run_settings(jobs: list[EpisodeJob]) -> dict:
+    """What every planner of one evaluation folder shares: the maps and the crowd's settings
+    (planners and their budgets may differ; rows keep them apart)."""
+    return {"maps": sorted({j.spec.name for j in jobs}), "peds": sorted({j.n_peds for j in jobs}),
+            "max_time": sorted({j.max_time for j in jobs})}
+
+
 def run_evaluation(jobs: list[EpisodeJob], out_dir: Path, workers: int = 1, executor: Executor | None = None,
                    progress: bool = True) -> list[dict]:
     """Run the jobs not yet in ``out_dir/episodes.jsonl``, appending each row as it finishes,
-    then rewrite the summaries.  Returns the rows of ``jobs`` (old and new)."""
+    then rewrite the summaries.  Returns the rows of ``jobs`` (old and new).  A folder holds
+    one map set and crowd (``run.json``); a run with others, or a second run at once, is refused."""
     out_dir = Path(out_dir)
-    store = EpisodeStore(out_dir / "episodes.jsonl")
-    rows = run_jobs(jobs, run_episode, store, workers, executor, progress)
-    write_summary(list(store.load().values()), out_dir)
+    with RunLock(out_dir, "letsdrive evaluate"):
+        store = EpisodeStore(out_dir / "episodes.jsonl")
+        check_settings(out_dir / "run.json", run_settings(jobs), "an evaluation")
+        rows = run_jobs(jobs, run_episode, store, workers, executor, progress)
+        write_summary(list(store.load().values()), out_dir)
     return rows

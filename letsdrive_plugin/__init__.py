@@ -20,3 +20,12 @@ Importing this package loads nothing else; each layer is imported when used.
 >>> import gymnasium, letsdrive_plugin.envs  # registers the letsdrive/* ids
 >>> env = gymnasium.make("letsdrive/Map-v0", map="t-12", render_mode="rgb_array")
 """
+from importlib.metadata import PackageNotFoundError, version
+
+
+def package_version() -> str:
+    """The installed letsdrive version ("unknown" when run from a source tree)."""
+    try:
+        return version("letsdrive")
+    except PackageNotFoundError:
+        return "unknown"

@@ -3,6 +3,7 @@ which are imported only when called, so ``letsdrive drive`` never loads the eval
 training code."""
 from __future__ import annotations
 
+import os
 import sys
 from importlib import import_module
 
@@ -17,7 +18,8 @@ COMMANDS = {
 
 
 def _usage() -> str:
-    lines = ["usage: letsdrive COMMAND [options]   (letsdrive COMMAND -h for a command's options)", "", "commands:"]
+    lines = ["usage: letsdrive COMMAND [options]   (letsdrive COMMAND -h for a command's options;",
+             "       letsdrive --version)", "", "commands:"]
     lines += [f"  {name:10s} {help_}" for name, (_, help_) in COMMANDS.items()]
     return "\n".join(lines)
 
@@ -26,6 +28,11 @@ def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     if not argv or argv[0] in ("-h", "--help"):
         print(_usage())
+        return 0
+    if argv[0] in ("-V", "--version"):
+        from . import package_version
+
+        print(f"letsdrive {package_version()}")
         return 0
     name, rest = argv[0], argv[1:]
     if name not in COMMANDS:
@@ -39,6 +46,9 @@ def main(argv: list[str] | None = None) -> int:
     except UserError as exc:
         print(f"letsdrive {name}: error: {exc}", file=sys.stderr)
         return 2
+    except BrokenPipeError:  # e.g. `letsdrive maps | head`: the reader has what it wanted
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
     except KeyboardInterrupt:
         print(f"letsdrive {name}: interrupted", file=sys.stderr)
         return 130

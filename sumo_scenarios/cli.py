@@ -15,7 +15,7 @@ def main(argv: list[str]) -> int:
     r = sub.add_parser("render", help="draw a map (roads, buildings, goals, start/goal candidates)")
     r.add_argument("name", help="map name or path to a JSON map description")
     r.add_argument("-o", "--out", default=None, help="PNG file (default NAME.png)")
-    r.add_argument("--px-per-m", type=float, default=12.0)
+    r.add_argument("--px-per-m", type=float, default=12.0, help="pixels per metre of the picture")
     args = p.parse_args(argv)
     if args.action == "render":
         from .render import render_map

@@ -29,7 +29,12 @@ class NetworkError(UserError):
 
 
 class ArgumentParser(argparse.ArgumentParser):
-    """argparse that reports bad arguments as one line (no usage dump) and exits 2."""
+    """argparse that shows every option's default in ``--help`` and reports bad arguments as
+    one line (no usage dump), exiting 2."""
+
+    def __init__(self, *args, **kwargs):
+        kwargs.setdefault("formatter_class", argparse.ArgumentDefaultsHelpFormatter)
+        super().__init__(*args, **kwargs)
 
     def error(self, message: str):
         self.exit(2, f"{self.prog}: error: {message}\n")

@@ -51,28 +51,43 @@ class MapSpec:
 
     @classmethod
     def from_dict(cls, data: dict) -> "MapSpec":
-        """Build and validate a spec from its JSON form (see ``sumo_scenarios/maps/*.json``)."""
-        try:
-            arms = tuple(
-                Arm(
-                    heading_deg=float(a["heading_deg"]),
-                    width=float(a["width"]),
-                    lanes=int(a.get("lanes", 1)),
-                    via=tuple((float(p[0]), float(p[1])) for p in a.get("via", ())),
-                )
-                for a in data["arms"]
-            )
-            spec = cls(
-                name=str(data["name"]),
-                family=str(data.get("family", "custom")),
-                arms=arms,
-                center=(float(data.get("center", (0, 0))[0]), float(data.get("center", (0, 0))[1])),
-                corner_radius=float(data.get("corner_radius", 2.0)),
-                size=float(data.get("size", 40.0)),
-                notes=str(data.get("notes", "")),
-            )
-        except (KeyError, TypeError, ValueError, IndexError) as exc:
-            raise MapSpecError(f"map description {data.get('name', '?')!r} is malformed: {exc!r}") from None
+        """Build and validate a spec from its JSON form (see ``sumo_scenarios/maps/*.json``);
+        a missing or malformed field is an error that names it (and its arm)."""
+        name = data.get("name", "?") if isinstance(data, dict) else "?"
+
+        def field_of(where: dict, key: str, convert, what: str, default=None):
+            if key not in where:
+                if default is None:
+                    raise MapSpecError(f"map description {name!r}: {what} has no {key!r}")
+                return default
+            try:
+                return convert(where[key])
+            except (TypeError, ValueError, IndexError):
+                raise MapSpecError(f"map description {name!r}: {what} {key!r} is malformed: {where[key]!r}") from None
+
+        if not isinstance(data, dict) or not isinstance(data.get("arms"), list):
+            raise MapSpecError(f"map description {name!r}: needs a 'name' and a list of 'arms'")
+        arms = []
+        for i, a in enumerate(data["arms"]):
+            what = f"arm {i}"
+            if not isinstance(a, dict):
+                raise MapSpecError(f"map description {name!r}: {what} is not an object")
+            arms.append(Arm(
+                heading_deg=field_of(a, "heading_deg", float, what),
+                width=field_of(a, "width", float, what),
+                lanes=field_of(a, "lanes", int, what, 1),
+                via=field_of(a, "via", lambda v: tuple((float(p[0]), float(p[1])) for p in v), what, ()),
+            ))
+        point = lambda v: (float(v[0]), float(v[1]))  # noqa: E731
+        spec = cls(
+            name=field_of(data, "name", str, "the map"),
+            family=field_of(data, "family", str, "the map", "custom"),
+            arms=tuple(arms),
+            center=field_of(data, "center", point, "the map", (0.0, 0.0)),
+            corner_radius=field_of(data, "corner_radius", float, "the map", 2.0),
+            size=field_of(data, "size", float, "the map", 40.0),
+            notes=field_of(data, "notes", str, "the map", ""),
+        )
         spec.validate()
         return spec
 

@@ -27,6 +27,9 @@ def one_error_line(proc):
     (["maps", "render", "atlantis"], "unknown map"),
     (["bench", "porca", "--agents", "0"], "agents"),
     (["fly"], "unknown command"),
+    (["drive", "--render", "no/such/folder/x.gif"], "does not exist"),
+    (["drive", "--planner", "nh-porca", "--checkpoint", "x"], "--checkpoint applies"),
+    (["train", "--data", "no-such-dataset", "--out", "x"], "not an expert dataset"),
 ])
 def test_bad_input_gives_one_error_line(cli, args, needle):
     assert needle in one_error_line(cli(*args))
@@ -62,8 +65,8 @@ def test_drive_renders_an_animation(cli, tmp_path):
     gif = tmp_path / "drive.gif"
     proc = cli("drive", "--map", "cross-10", "--seed", "2", "--max-time", "8", "--render", gif)
     assert proc.returncode == 0, proc.stderr
-    row = json.loads(proc.stdout.splitlines()[0])
-    assert row["map"] == "cross-10" and row["seed"] == 2
+    row = json.loads(proc.stdout)  # stdout is the JSON row and nothing else
+    assert row["map"] == "cross-10" and row["seed"] == 2 and str(gif) in proc.stderr
     from PIL import Image
 
     with Image.open(gif) as im:
@@ -85,3 +88,31 @@ def test_bench_nets_json(cli):
     assert 2e6 < out["macs"] < 3e6 and 0 < out["ms_per_batch20"] < 1e4
     bad = cli("bench", "nets", "--arch", "resnet-50")
     assert bad.returncode == 2 and "choose from tiny" in bad.stderr
+
+
+def test_version_and_defaults_in_help(cli):
+    assert cli("--version").stdout.startswith("letsdrive ")
+    evaluate, porca = (" ".join(cli(*a).stdout.split()) for a in (("evaluate", "-h"), ("bench", "porca", "-h")))
+    assert "cycling over the maps (default: 12)" in evaluate and "(one SUMO each) (default: 1)" in evaluate
+    assert "pedestrians in the crowd (default: 20)" in porca
+
+
+def test_a_map_description_missing_a_field_names_the_arm(cli, tmp_path):
+    m = tmp_path / "m.json"
+    m.write_text(json.dumps({"name": "mine", "arms": [{"heading_deg": 0, "width": 8}, {"heading_deg": 90}]}))
+    assert "arm 1 has no 'width'" in one_error_line(cli("drive", "--map", m, "--mirror", "none"))
+
+
+def test_an_evaluation_folder_holds_one_map_set_and_one_run_at_a_time(cli, tmp_path):
+    from letsdrive_plugin.runs.records import RunLock
+
+    out = tmp_path / "run"
+    args = ("evaluate", "--maps", "cross-10", "--episodes", "1", "--max-time", "3", "--mirror", "none",
+            "--no-progress", "--out", out)
+    assert cli(*args).returncode == 0
+    other = list(args)
+    other[2] = "t-12"
+    assert "other settings (maps: ['cross-10'] there, ['t-12'] now)" in one_error_line(cli(*other))
+    with RunLock(out, "a test"):
+        assert "in use by a test" in one_error_line(cli(*args))
+    assert cli(*args).returncode == 0  # the lock went with its holder

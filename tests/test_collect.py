@@ -88,5 +88,5 @@ def test_killed_collection_resumes_without_duplicates(tmp_path):
     assert json.loads(done.stdout)["samples_per_core_hour"] > 0
     # Other settings in the same folder are refused, in one line.
     bad = subprocess.run(_collect(out, "--samples", "5"), capture_output=True, text=True, timeout=120)
-    assert bad.returncode == 2 and "other settings (samples_per_drive)" in bad.stderr
+    assert bad.returncode == 2 and "other settings (samples_per_drive: 20 there, 5 now)" in bad.stderr
     assert len(bad.stderr.strip().splitlines()) == 1

@@ -6,12 +6,13 @@ import numpy as np
 import pytest
 import torch
 
-from letsdrive_plugin.despot import Despot, DespotConfig
-from letsdrive_plugin.driving.model import CrowdDrivingPOMDP
-from letsdrive_plugin.driving.params import ModelParams
 from letsdrive_plugin.features.raster import HistoryLayout
 from letsdrive_plugin.nets.architectures import make_net
-from letsdrive_plugin.nets.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
+from letsdrive_plugin.nets.checkpoint import (
+    CheckpointError,
+    load_checkpoint,
+    save_checkpoint,
+)
 from letsdrive_plugin.planners import Observation, Task, make_planner
 from letsdrive_plugin.sim.drive import DriveConfig, run_drive
 from sumo_scenarios import UserError, load_scenario

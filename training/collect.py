@@ -34,7 +34,6 @@ collision-free drives only; rows carry ``collision`` so a loader can choose.
 """
 from __future__ import annotations
 
-import json
 import math
 import os
 import time
@@ -43,6 +42,7 @@ from pathlib import Path
 
 import numpy as np
 
+from letsdrive_plugin import package_version
 from letsdrive_plugin.driving.rewards import Rewards
 from letsdrive_plugin.features.raster import (
     HistoryLayout,
@@ -51,9 +51,8 @@ from letsdrive_plugin.features.raster import (
 )
 from letsdrive_plugin.nets.heads import steer_bins
 from letsdrive_plugin.runs.executors import Executor
-from letsdrive_plugin.runs.jobs import EpisodeJob, package_version, run_jobs
-from letsdrive_plugin.runs.records import EpisodeStore
-from sumo_scenarios import UserError
+from letsdrive_plugin.runs.jobs import EpisodeJob, run_jobs
+from letsdrive_plugin.runs.records import EpisodeStore, RunLock, check_settings
 
 FORMAT = "letsdrive-expert-v1"
 def returns(rewards: np.ndarray, gamma: float) -> np.ndarray:
@@ -144,20 +143,6 @@ def manifest(jobs: list[EpisodeJob], samples: int, gamma: float) -> dict:
     }
 
 
-def _check_manifest(path: Path, wanted: dict) -> None:
-    wanted = json.loads(json.dumps(wanted))  # as it reads back (tuples become lists)
-    if not path.exists():
-        path.write_text(json.dumps(wanted, indent=1, sort_keys=True) + "\n")
-        return
-    try:
-        have = json.loads(path.read_text())
-    except json.JSONDecodeError:
-        raise UserError(f"{path} is not valid JSON; remove it or use another --out") from None
-    diff = sorted(k for k in wanted if k != "version" and have.get(k) != wanted[k])
-    if diff:
-        raise UserError(f"{path.parent} holds a dataset with other settings ({', '.join(diff)}); use another --out")
-
-
 def run_collection(jobs: list[EpisodeJob], out_dir: Path, samples: int = 20, gamma: float = 0.95, workers: int = 1,
                    executor: Executor | None = None, progress: bool = True) -> list[dict]:
     """Collect the drives of ``jobs`` (all with ``output_dir`` = ``out_dir``) not yet in
@@ -169,10 +154,11 @@ def run_collection(jobs: list[EpisodeJob], out_dir: Path, samples: int = 20, gam
         return []
     if any(Path(j.output_dir or "") != out_dir for j in jobs):
         raise ValueError("every collection job must have output_dir = out_dir")
-    store = EpisodeStore(out_dir / "episodes.jsonl")
-    _check_manifest(out_dir / "manifest.json", manifest(jobs, samples, gamma))
-    worker = partial(collect_episode, samples=samples, gamma=gamma)
-    return run_jobs(jobs, worker, store, workers, executor, progress)
+    with RunLock(out_dir, "letsdrive collect"):
+        store = EpisodeStore(out_dir / "episodes.jsonl")
+        check_settings(out_dir / "manifest.json", manifest(jobs, samples, gamma), "a dataset")
+        worker = partial(collect_episode, samples=samples, gamma=gamma)
+        return run_jobs(jobs, worker, store, workers, executor, progress)
 
 
 def collection_rate(rows: list[dict]) -> dict:

@@ -7,13 +7,13 @@ from __future__ import annotations
 
 import json
 from dataclasses import asdict
-from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 
 import torch
 
 from sumo_scenarios import UserError
 
+from .. import package_version
 from ..features.raster import HistoryLayout
 from .architectures import DriveNet, NetConfig
 from .heads import VALUE_SCALE
@@ -31,13 +31,6 @@ def layout_record(layout: HistoryLayout) -> dict:
             "channel_names": layout.channel_names()}
 
 
-def _package_version() -> str:
-    try:
-        return version("letsdrive")
-    except PackageNotFoundError:
-        return "unknown"
-
-
 def save_checkpoint(net: DriveNet, folder: Path, layout: HistoryLayout = HistoryLayout(), **extra) -> Path:
     """Write ``net`` and its manifest (plus ``extra`` entries: dataset, metrics, ...)."""
     folder = Path(folder)
@@ -46,7 +39,7 @@ def save_checkpoint(net: DriveNet, folder: Path, layout: HistoryLayout = History
     torch.save(net.state_dict(), tmp)
     tmp.replace(folder / "model.pt")
     manifest = {"format": FORMAT, "config": asdict(net.config), "layout": layout_record(layout),
-                "value_scale": VALUE_SCALE, "version": _package_version(), **extra}
+                "value_scale": VALUE_SCALE, "version": package_version(), **extra}
     (folder / "manifest.json").write_text(json.dumps(manifest, indent=2, sort_keys=True))
     return folder
 

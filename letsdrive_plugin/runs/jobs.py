@@ -14,12 +14,12 @@ from __future__ import annotations
 import sys
 from collections.abc import Callable
 from dataclasses import dataclass
-from importlib.metadata import PackageNotFoundError, version
 
 from tqdm import tqdm
 
 from sumo_scenarios import MapSpec
 
+from .. import package_version
 from .executors import Executor, LocalPoolExecutor, SerialExecutor
 from .records import EpisodeStore, episode_key
 
@@ -72,13 +72,6 @@ def make_jobs(maps: list[MapSpec], planners: list[str], episodes: int, base_seed
     configs = planner_configs or {}
     return [EpisodeJob(maps[i % len(maps)], p, base_seed + i, planner_config=tuple(sorted(configs.get(p, {}).items())), **job)
             for p in planners for i in range(episodes)]
-
-
-def package_version() -> str:
-    try:
-        return version("letsdrive")
-    except PackageNotFoundError:
-        return "unknown"
 
 
 def run_jobs(jobs: list[EpisodeJob], worker: Callable[[EpisodeJob], dict], store: EpisodeStore, workers: int = 1,

@@ -17,12 +17,13 @@ def add_batch_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--workers", type=int, default=1, help="worker processes (one SUMO each)")
     p.add_argument("--peds", type=int, default=30, help="pedestrians per map")
     p.add_argument("--max-time", type=float, default=120.0, help="seconds before a timeout")
-    p.add_argument("--mirror", default="sumo", choices=("sumo", "none"))
+    p.add_argument("--mirror", default="sumo", choices=("sumo", "none"),
+                   help="mirror every drive into SUMO through libsumo, or not (the drives are the same)")
     p.add_argument("--trials", default=None,
                    help="search planners' trials per decision: N for all, or NAME=N,NAME=N (reproducible rows)")
     p.add_argument("--checkpoint", default=None, metavar="DIR",
                    help="the networks' checkpoint for the LeTS-Drive planners (default: the shipped one)")
-    p.add_argument("--no-progress", action="store_true")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
 
 
 def checkpoint_configs(checkpoint: str | None, planners: list[str]) -> dict[str, dict]:

@@ -60,3 +60,51 @@ class EpisodeStore:
             os.fsync(fd)
         finally:
             os.close(fd)
+
+
+def check_settings(path: Path, wanted: dict, what: str) -> None:
+    """A run folder holds one set of settings: write ``wanted`` to ``path`` on the first run,
+    and refuse (naming the keys that differ) a later run with others; ``version`` may differ."""
+    path = Path(path)
+    wanted = json.loads(json.dumps(wanted))  # as it reads back (tuples become lists)
+    if not path.exists():
+        path.write_text(json.dumps(wanted, indent=1, sort_keys=True) + "\n")
+        return
+    try:
+        have = json.loads(path.read_text())
+    except json.JSONDecodeError:
+        raise UserError(f"{path} is not valid JSON; remove it or use another --out") from None
+    diff = sorted(k for k in wanted if k != "version" and have.get(k) != wanted[k])
+    if diff:
+        shown = ", ".join(f"{k}: {have.get(k)!r} there, {wanted[k]!r} now" for k in diff)
+        raise UserError(f"{path.parent} holds {what} with other settings ({shown}); use another --out")
+
+
+class RunLock:
+    """Holds ``folder/.lock`` while a run writes there, so that a second run into the same
+    folder is refused instead of interleaved.  The operating system drops the lock when the
+    holder dies, so a killed run never leaves a stale one."""
+
+    def __init__(self, folder: Path, command: str):
+        self.path, self.command = Path(folder) / ".lock", command
+
+    def __enter__(self) -> "RunLock":
+        import fcntl
+
+        try:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            self.fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
+        except OSError as exc:
+            raise UserError(f"cannot write to {self.path.parent}: {exc.strerror or exc}") from None
+        try:
+            fcntl.flock(self.fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            holder = os.read(self.fd, 100).decode(errors="replace").strip() or "another process"
+            os.close(self.fd)
+            raise UserError(f"{self.path.parent} is in use by {holder}; wait for it to finish or use another --out") from None
+        os.ftruncate(self.fd, 0)
+        os.write(self.fd, f"{self.command} (pid {os.getpid()})".encode())
+        return self
+
+    def __exit__(self, *exc) -> None:
+        os.close(self.fd)

@@ -1,7 +1,9 @@
-"""``letsdrive drive``: one seeded drive, printed as a JSON row and optionally animated."""
+"""``letsdrive drive``: one seeded drive, printed as a JSON row on stdout (and nothing else),
+optionally animated; a progress line on stderr while it drives, when stderr is a terminal."""
 from __future__ import annotations
 
 import json
+import sys
 from dataclasses import replace
 
 from sumo_scenarios import UserError
@@ -25,7 +27,26 @@ def drive_parser() -> ArgumentParser:
                    help="LeTS-Drive planners: the networks' checkpoint (default: the shipped one)")
     p.add_argument("--render", default=None, metavar="FILE", help="write an animation (.gif or .mp4)")
     p.add_argument("--fps", type=float, default=10.0, help="animation frames per second")
+    p.add_argument("--no-progress", action="store_true", help="no progress line on stderr")
     return p
+
+
+def _progress(max_time: float, enabled: bool):
+    """A tqdm bar over simulated seconds with the car's speed and the collisions so far, and
+    the step callback that moves it; (None, None) when disabled."""
+    if not enabled:
+        return None, None
+    from tqdm import tqdm
+
+    bar = tqdm(total=round(max_time, 1), unit="sim s", file=sys.stderr, dynamic_ncols=True, leave=False,
+               bar_format="{l_bar}{bar}| {n:.1f}/{total:.0f} sim s [{elapsed}<{remaining}{postfix}]")
+
+    def step(world, outcome):
+        if world.steps % max(1, int(round(1.0 / world.sim_dt))) == 0 or outcome.done:
+            bar.n = round(world.time, 1)
+            bar.set_postfix_str(f"{world.car.v:.2f} m/s, {world.pedestrian_collisions + world.building_collisions} "
+                                f"collisions", refresh=True)
+    return bar, step
 
 
 def main(argv: list[str]) -> int:
@@ -41,8 +62,10 @@ def main(argv: list[str]) -> int:
             config = replace(config, crowd=CrowdConfig(n_peds=args.peds))
     except ValueError as exc:
         raise UserError(str(exc)) from None
-    if args.render and not args.render.lower().endswith((".gif", ".mp4")):
-        raise UserError(f"--render {args.render}: use a .gif or .mp4 file name")
+    if args.render:
+        from .render import check_animation_path
+
+        check_animation_path(args.render)  # before the drive, not after it
     from ..planners import NET_PLANNERS, SEARCH_PLANNERS, make_planner
 
     budget = {k: v for k, v in (("trials", args.trials), ("time", args.budget)) if v is not None}
@@ -53,12 +76,18 @@ def main(argv: list[str]) -> int:
             raise UserError(f"--checkpoint applies to the planners with networks ({', '.join(NET_PLANNERS)}), "
                             f"not {args.planner}")
         budget["checkpoint"] = args.checkpoint
-    result = run_drive(config, make_planner(args.planner, **budget))
+    planner = make_planner(args.planner, **budget)
+    bar, on_step = _progress(config.max_time, not args.no_progress and sys.stderr.isatty())
+    try:
+        result = run_drive(config, planner, on_step)
+    finally:
+        if bar is not None:
+            bar.close()
     print(json.dumps({**result.row(), "planner_config": budget}))
     if args.render:
         from .render import drive_frames, write_animation
 
         step = max(1, int(round(1.0 / (args.fps * config.sim_dt))))
         frames = drive_frames(result, config.vehicle, every=step)
-        print(write_animation(frames, args.render, fps=args.fps))
+        print(f"animation: {write_animation(frames, args.render, fps=args.fps)}", file=sys.stderr)
     return 0

@@ -15,6 +15,7 @@ figure does not depend on the planner's decision rate.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field, fields
 
 import numpy as np
@@ -25,7 +26,7 @@ from ..physics.porca import PorcaParams
 from ..physics.vehicle import VehicleParams
 from ..planners import Observation, Planner, make_planner
 from .crowd import CrowdConfig
-from .world import World, check_settings
+from .world import StepOutcome, World, check_settings
 
 NEAR_RADIUS = 20.0  # m; "pedestrians near the car" in the drive statistics
 
@@ -115,20 +116,22 @@ class DriveResult:
         return {f.name: getattr(self, f.name) for f in fields(self) if f.name not in ("frames", "log", "scenario")}
 
 
-def run_drive(config: DriveConfig, planner: Planner | None = None) -> DriveResult:
-    """Run one drive.  ``planner`` overrides ``config.planner`` (its name is still recorded)."""
+def run_drive(config: DriveConfig, planner: Planner | None = None,
+              on_step: Callable[[World, StepOutcome], None] | None = None) -> DriveResult:
+    """Run one drive.  ``planner`` overrides ``config.planner`` (its name is still recorded);
+    ``on_step`` is called after every world step (a progress display, say)."""
     scenario = load_scenario(config.map)
     planner = planner or make_planner(config.planner)
     world = World(scenario, config.seed, config.crowd, config.porca, config.vehicle, config.mirror, config.sim_dt,
                   config.max_time, config.goal_tolerance, config.stop_on_collision)
     try:
         planner.reset(world.task())
-        return _loop(config, world, planner)
+        return _loop(config, world, planner, on_step)
     finally:
         world.close()
 
 
-def _loop(config: DriveConfig, world: World, planner: Planner) -> DriveResult:
+def _loop(config: DriveConfig, world: World, planner: Planner, on_step) -> DriveResult:
     steps_per_decision = max(1, int(round(planner.decision_period / config.sim_dt)))
     car, crowd = world.car, world.crowd
     decision_ms: list[float] = []
@@ -152,6 +155,8 @@ def _loop(config: DriveConfig, world: World, planner: Planner) -> DriveResult:
                 log.append(Decision(obs, command.steer, command.accel, planner.intended_path()))
         outcome = world.advance(command)
         step += 1
+        if on_step is not None:
+            on_step(world, outcome)
         if log and outcome.new_collision and log[-1].crash_speed is None:
             log[-1].crash_speed = car.v
         if config.record:

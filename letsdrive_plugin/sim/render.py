@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import math
+import os
 from pathlib import Path
 
 import cv2
@@ -81,13 +82,24 @@ def drive_frames(result: DriveResult, vehicle: VehicleParams = VehicleParams(), 
     return out
 
 
-def write_animation(frames: list[np.ndarray], path: Path, fps: float = 5.0) -> Path:
-    """Write ``frames`` (RGB) to a .gif or .mp4 file."""
+def check_animation_path(path: str | Path) -> Path:
+    """The animation file ``path`` if it can be written (a .gif or .mp4 in an existing,
+    writable folder); else a :class:`UserError` saying why, before any work is done."""
     path = Path(path)
     if path.suffix.lower() not in (".gif", ".mp4"):
         raise UserError(f"cannot write {path}: use a .gif or .mp4 file name")
+    folder = path.parent if str(path.parent) else Path(".")
+    if not folder.is_dir():
+        raise UserError(f"cannot write {path}: folder {folder} does not exist")
+    if not os.access(folder, os.W_OK) or (path.exists() and not os.access(path, os.W_OK)):
+        raise UserError(f"cannot write {path}: permission denied")
+    return path
+
+
+def write_animation(frames: list[np.ndarray], path: Path, fps: float = 5.0) -> Path:
+    """Write ``frames`` (RGB) to a .gif or .mp4 file."""
+    path = check_animation_path(path)
     try:
-        path.parent.mkdir(parents=True, exist_ok=True)
         if path.suffix.lower() == ".gif":
             images = [Image.fromarray(f) for f in frames]
             images[0].save(path, save_all=True, append_images=images[1:], duration=int(1000 / fps), loop=0, optimize=False)
