@@ -17,6 +17,9 @@ COMMANDS = {
 }
 
 
+RESUMABLE = ("evaluate", "collect", "train")  # commands whose rerun goes on where they stopped
+
+
 def _usage() -> str:
     lines = ["usage: letsdrive COMMAND [options]   (letsdrive COMMAND -h for a command's options;",
              "       letsdrive --version)", "", "commands:"]
@@ -50,7 +53,8 @@ def main(argv: list[str] | None = None) -> int:
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0
     except KeyboardInterrupt:
-        print(f"letsdrive {name}: interrupted", file=sys.stderr)
+        again = "; rerun the same command to resume" if name in RESUMABLE else ""
+        print(f"letsdrive {name}: interrupted{again}", file=sys.stderr)
         return 130
 
 

@@ -138,3 +138,20 @@ def test_killing_the_runner_leaves_no_orphaned_workers(tmp_path):
     while time.time() < deadline and any(_alive(w) for w in workers):
         time.sleep(0.1)
     assert not any(_alive(w) for w in workers)
+
+
+def test_ctrl_c_stops_an_evaluation_in_one_line_and_it_resumes(tmp_path):
+    out = tmp_path / "run"
+    cmd = [sys.executable, "-m", "letsdrive_plugin.cli", "evaluate", "--maps", "cross-10", "--workers", "2",
+           "--max-time", "60", "--mirror", "none", "--no-progress", "--out", str(out), "--episodes"]
+    proc = subprocess.Popen(cmd + ["400"], start_new_session=True, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True)
+    time.sleep(1.5)  # the workers are starting up (importing numpy, numba, SUMO)
+    os.killpg(proc.pid, signal.SIGINT)  # what Ctrl-C sends: the whole foreground group
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130 and "Traceback" not in err, err
+    assert "interrupted; rerun the same command to resume" in err
+    done = subprocess.run(cmd + ["6"], capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    seeds = [json.loads(line)["seed"] for line in (out / "episodes.jsonl").read_text().splitlines()]
+    assert len(seeds) == len(set(seeds)) and set(range(6)) <= set(seeds) and len(seeds) < 400

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import multiprocessing as mp
 import os
+import signal
 from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
@@ -62,26 +63,38 @@ class LocalPoolExecutor:
         tries = {id(j): 0 for j in pending}
         ctx = mp.get_context("spawn")
         while pending:
-            with ProcessPoolExecutor(self.workers, mp_context=ctx, initializer=_die_with_parent,
-                                     initargs=(os.getpid(),)) as pool:
+            # Workers are born ignoring Ctrl-C (an ignored signal stays ignored across exec, and
+            # Python then installs no handler): the runner stops them itself, so an interrupt
+            # prints one line, not a traceback per worker starting up.
+            handler = signal.signal(signal.SIGINT, signal.SIG_IGN)
+            try:
+                pool = ProcessPoolExecutor(self.workers, mp_context=ctx, initializer=_die_with_parent,
+                                           initargs=(os.getpid(),))
                 futures = {pool.submit(fn, j): j for j in pending}
+            finally:
+                signal.signal(signal.SIGINT, handler)
+            with pool:
                 broken = False
                 running: set = set()
-                while futures and not broken:
-                    running = {f for f in futures if f.running()} or running
-                    done, _ = wait(futures, return_when=FIRST_COMPLETED)
-                    for fut in done:
-                        job = futures.pop(fut)
-                        try:
-                            result = fut.result()
-                        except BrokenProcessPool:
-                            broken = True
-                            futures[fut] = job
-                            continue
-                        except Exception as exc:  # a failing drive must not stop the others
-                            result = exc
-                        pending.remove(job)
-                        yield job, result
+                try:
+                    while futures and not broken:
+                        running = {f for f in futures if f.running()} or running
+                        done, _ = wait(futures, return_when=FIRST_COMPLETED)
+                        for fut in done:
+                            job = futures.pop(fut)
+                            try:
+                                result = fut.result()
+                            except BrokenProcessPool:
+                                broken = True
+                                futures[fut] = job
+                                continue
+                            except Exception as exc:  # a failing drive must not stop the others
+                                result = exc
+                            pending.remove(job)
+                            yield job, result
+                except BaseException:  # Ctrl-C, or the caller closing us: do not wait for drives
+                    _stop(pool)
+                    raise
                 if broken:
                     # Blame the jobs that were running when the worker died.
                     for fut in (running & futures.keys()) or futures.keys():
@@ -89,6 +102,14 @@ class LocalPoolExecutor:
                     for job in [j for j in pending if tries[id(j)] > self.retries]:
                         pending.remove(job)
                         yield job, WorkerDied(f"worker died {tries[id(job)]} times on this job")
+
+
+def _stop(pool: ProcessPoolExecutor) -> None:
+    """Kill a pool's workers now: leaving the pool would wait for their drives to finish.
+    (The pool keeps its processes in a private mapping; there is no public way to kill them.)"""
+    for proc in list(getattr(pool, "_processes", {}).values()):
+        proc.kill()
+    pool.shutdown(wait=False, cancel_futures=True)
 
 
 class WorkerDied(Exception):
