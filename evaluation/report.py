@@ -1,4 +1,5 @@
-"""summary.md and summary.csv: Table-I-style tables per map set and per map."""
+"""summary.md and summary.csv: Table-I-style tables per map set and per map, with their
+plots beside them (summary.png per map set, summary-maps.png per map)."""
 from __future__ import annotations
 
 import csv
@@ -8,6 +9,7 @@ from pathlib import Path
 from sumo_scenarios import map_sets
 
 from .metrics import summarize
+from .plots import plot_groups
 
 COLUMNS = ("collision_rate", "success_rate", "time_to_goal", "decelerations", "decision_ms", "decision_ms_p95")
 HEADERS = ("collision rate", "success rate", "time-to-goal (s)", "# decelerations", "decision ms", "decision ms p95")
@@ -29,7 +31,8 @@ def _groups(rows: list[dict], per_map: bool) -> dict[tuple, list[dict]]:
 
 
 def write_summary(rows: list[dict], out_dir: Path) -> tuple[Path, Path]:
-    """Write ``summary.md`` (two markdown tables) and ``summary.csv`` (one line per group)."""
+    """Write ``summary.md`` (two markdown tables), ``summary.csv`` (one line per group) and
+    the plots ``summary.png`` and ``summary-maps.png``."""
     out_dir = Path(out_dir)
     md = ["# Evaluation summary", "",
           f"{len(rows)} drives. Rates ± binomial standard error; time-to-goal over successful drives;",
@@ -47,7 +50,10 @@ def write_summary(rows: list[dict], out_dir: Path) -> tuple[Path, Path]:
                              **{f"{c}_{k}": getattr(s[c], k) for c in COLUMNS for k in ("mean", "se", "n")}})
         md.append("")
     md_path, csv_path = out_dir / "summary.md", out_dir / "summary.csv"
-    md_path.write_text("\n".join(md))
+    md_path.write_text("\n".join(md + ["![per map set](summary.png)", "", "![per map](summary-maps.png)", ""]))
+    if rows:
+        plot_groups(_groups(rows, per_map=False), out_dir / "summary.png", f"{len(rows)} drives, per map set")
+        plot_groups(_groups(rows, per_map=True), out_dir / "summary-maps.png", f"{len(rows)} drives, per map")
     with open(csv_path, "w", newline="") as f:
         if csv_rows:
             w = csv.DictWriter(f, fieldnames=list(csv_rows[0]))

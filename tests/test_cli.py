@@ -110,6 +110,7 @@ def test_an_evaluation_folder_holds_one_map_set_and_one_run_at_a_time(cli, tmp_p
     args = ("evaluate", "--maps", "cross-10", "--episodes", "1", "--max-time", "3", "--mirror", "none",
             "--no-progress", "--out", out)
     assert cli(*args).returncode == 0
+    assert (out / "summary.png").stat().st_size > 1000 and (out / "summary-maps.png").exists()
     other = list(args)
     other[2] = "t-12"
     assert "other settings (maps: ['cross-10'] there, ['t-12'] now)" in one_error_line(cli(*other))
