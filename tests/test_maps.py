@@ -70,7 +70,8 @@ def test_generated_files_are_cached_and_rebuilt_on_change(tmp_path):
     (lambda d: d.update(arms=d["arms"][:1]), "at least 2 arms"),
     (lambda d: d.update(center=[25.0, 0.0]), "outside"),
     (lambda d: d["arms"][1].update(heading_deg=5.0), "25 degrees"),
-    (lambda d: d["arms"][0].pop("width"), "malformed"),
+    (lambda d: d["arms"][0].pop("width"), "arm 0 has no .width."),
+    (lambda d: d["arms"][1].update(width="wide"), "arm 1 .width. is malformed"),
 ])
 def test_invalid_descriptions_are_rejected(change, message):
     from sumo_scenarios import MapSpec
