@@ -1,4 +1,5 @@
-"""``letsdrive maps``: list the shipped map sets, or draw one map to a PNG."""
+"""``letsdrive maps``: list the shipped map sets, draw one map to a PNG, or say where its
+generated SUMO files are (to open them in sumo-gui or a SUMO study)."""
 from __future__ import annotations
 
 import json
@@ -16,7 +17,19 @@ def main(argv: list[str]) -> int:
     r.add_argument("name", help="map name or path to a JSON map description")
     r.add_argument("-o", "--out", default=None, help="PNG file (default NAME.png)")
     r.add_argument("--px-per-m", type=float, default=12.0, help="pixels per metre of the picture")
+    w = sub.add_parser("path", help="build (if needed) a map's SUMO files and print where they are")
+    w.add_argument("name", help="map name or path to a JSON map description")
+    w.add_argument("--json", action="store_true", help='print {"folder": ..., "net": ..., "sumocfg": ...}')
     args = p.parse_args(argv)
+    if args.action == "path":
+        from .netbuild import build_network
+
+        spec = get_map(args.name)
+        folder = build_network(spec)
+        paths = {"folder": str(folder), "net": str(folder / f"{spec.name}.net.xml"),
+                 "sumocfg": str(folder / f"{spec.name}.sumocfg")}
+        print(json.dumps(paths) if args.json else "\n".join(paths.values()))
+        return 0
     if args.action == "render":
         from .render import render_map
         from .scenario import load_scenario

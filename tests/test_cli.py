@@ -1,5 +1,6 @@
 """Bad input: one clear error line and a non-zero exit, never a traceback."""
 import json
+import os
 
 import pytest
 
@@ -117,3 +118,18 @@ def test_an_evaluation_folder_holds_one_map_set_and_one_run_at_a_time(cli, tmp_p
     with RunLock(out, "a test"):
         assert "in use by a test" in one_error_line(cli(*args))
     assert cli(*args).returncode == 0  # the lock went with its holder
+
+
+def test_sumo_writes_the_drive_in_its_own_formats(cli, tmp_path):
+    import sumolib
+
+    fcd, trip = tmp_path / "fcd.xml", tmp_path / "trip.xml"
+    proc = cli("drive", "--map", "t-12", "--max-time", "3", "--peds", "5", "--fcd", fcd, "--tripinfo", trip)
+    assert proc.returncode == 0, proc.stderr
+    times = [float(t.time) for t in sumolib.xml.parse(str(fcd), "timestep")]
+    assert len(times) >= 30 and times == sorted(times)
+    last = list(sumolib.xml.parse(str(fcd), "timestep"))[-1]
+    assert [v.id for v in last.vehicle] == ["ego"] and len(last.person) == 5
+    assert trip.stat().st_size > 0
+    paths = json.loads(cli("maps", "path", "t-12", "--json").stdout)
+    assert paths["sumocfg"].endswith("t-12.sumocfg") and os.path.exists(paths["net"])

@@ -3,8 +3,10 @@ optionally animated; a progress line on stderr while it drives, when stderr is a
 from __future__ import annotations
 
 import json
+import os
 import sys
 from dataclasses import replace
+from pathlib import Path
 
 from sumo_scenarios import UserError
 from sumo_scenarios.errors import ArgumentParser
@@ -27,6 +29,10 @@ def drive_parser() -> ArgumentParser:
                    help="LeTS-Drive planners: the networks' checkpoint (default: the shipped one)")
     p.add_argument("--render", default=None, metavar="FILE", help="write an animation (.gif or .mp4)")
     p.add_argument("--fps", type=float, default=10.0, help="animation frames per second")
+    p.add_argument("--fcd", default=None, metavar="FILE",
+                   help="have SUMO write the drive's floating car data (car and persons) to FILE, for sumo-gui, "
+                        "traceExporter.py, plotXMLAttributes.py")
+    p.add_argument("--tripinfo", default=None, metavar="FILE", help="have SUMO write its trip information to FILE")
     p.add_argument("--no-progress", action="store_true", help="no progress line on stderr")
     return p
 
@@ -66,6 +72,18 @@ def main(argv: list[str]) -> int:
         from .render import check_animation_path
 
         check_animation_path(args.render)  # before the drive, not after it
+    sumo_args = []
+    for option, path in (("--fcd-output", args.fcd), ("--tripinfo-output", args.tripinfo)):
+        if path is not None:
+            if args.mirror != "sumo":
+                raise UserError(f"--fcd and --tripinfo are written by SUMO: they need --mirror sumo, not {args.mirror}")
+            folder = Path(path).resolve().parent
+            if not folder.is_dir() or not os.access(folder, os.W_OK):
+                raise UserError(f"cannot write {path}: folder {folder} does not exist or is not writable")
+            sumo_args += [option, str(Path(path).resolve())]
+    if args.tripinfo:
+        sumo_args += ["--tripinfo-output.write-unfinished", "true"]
+    config = replace(config, sumo_args=tuple(sumo_args))
     from ..planners import NET_PLANNERS, SEARCH_PLANNERS, make_planner
 
     budget = {k: v for k, v in (("trials", args.trials), ("time", args.budget)) if v is not None}

@@ -38,7 +38,9 @@ class DriveConfig:
     map: a shipped map name, a JSON description path, or a :class:`MapSpec`.  planner: a name from
     ``letsdrive_plugin.planners.PLANNERS``.  mirror: "sumo" (libsumo mirror) or "none".
     Times in s, distances in m.  record: keep every step's :class:`Frame` (for rendering);
-    log_decisions: keep every decision's :class:`Decision` (for expert data).
+    log_decisions: keep every decision's :class:`Decision` (for expert data).  sumo_args: more
+    options for the mirror's SUMO, e.g. ``("--fcd-output", "drive.xml")`` to have SUMO write the
+    drive in its own formats; they do not change the drive.
     """
 
     map: str | MapSpec = "cross-10"
@@ -51,6 +53,7 @@ class DriveConfig:
     sim_dt: float = 0.1
     record: bool = False
     log_decisions: bool = False
+    sumo_args: tuple[str, ...] = ()
     crowd: CrowdConfig = field(default_factory=CrowdConfig)
     porca: PorcaParams = field(default_factory=PorcaParams)
     vehicle: VehicleParams = field(default_factory=VehicleParams)
@@ -123,7 +126,7 @@ def run_drive(config: DriveConfig, planner: Planner | None = None,
     scenario = load_scenario(config.map)
     planner = planner or make_planner(config.planner)
     world = World(scenario, config.seed, config.crowd, config.porca, config.vehicle, config.mirror, config.sim_dt,
-                  config.max_time, config.goal_tolerance, config.stop_on_collision)
+                  config.max_time, config.goal_tolerance, config.stop_on_collision, config.sumo_args)
     try:
         planner.reset(world.task())
         return _loop(config, world, planner, on_step)

@@ -94,7 +94,7 @@ class World:
     def __init__(self, scenario: Scenario, seed: int, crowd: CrowdConfig = CrowdConfig(),
                  porca: PorcaParams = PorcaParams(), vehicle: VehicleParams = VehicleParams(),
                  mirror: str = "sumo", sim_dt: float = 0.1, max_time: float = 120.0, goal_tolerance: float = 2.0,
-                 stop_on_collision: bool = False):
+                 stop_on_collision: bool = False, sumo_args: tuple[str, ...] = ()):
         check_settings(mirror, sim_dt, max_time, goal_tolerance)
         self.scenario, self.vehicle, self.porca, self.sim_dt = scenario, vehicle, porca, sim_dt
         self.goal_tolerance, self.stop_on_collision = goal_tolerance, stop_on_collision
@@ -116,7 +116,7 @@ class World:
             from .sumo_bridge import SumoMirror  # libsumo loads only when mirroring
 
             self.mirror = SumoMirror(scenario.sumocfg, crowd.n_peds, seed, vehicle.front, vehicle.rear,
-                                     2 * vehicle.half_width, step_length=sim_dt)
+                                     2 * vehicle.half_width, step_length=sim_dt, extra_args=tuple(sumo_args))
 
     def task(self) -> Task:
         """What a planner is told before the drive."""
