@@ -204,3 +204,25 @@ def test_no_path_is_a_planning_failure_and_the_intended_path_falls_back_to_a_lin
     assert intended.update(car) == 0
     assert np.allclose(intended.path[0, :2], car[:2]) and np.allclose(intended.path[-1, :2], block)
     assert len(intended.remaining()) == 40
+
+
+@pytest.mark.parametrize("joint", [False, True])
+@pytest.mark.parametrize("motion", ["porca", "goal"])
+def test_one_call_steps_every_action_exactly_as_stepping_each(joint, motion):
+    m = model(motion=motion, joint=joint)
+    rng = np.random.default_rng(11)
+    heading = rng.normal(size=(20, len(SC.ped_goals), 2))
+    m.set_context(m.path, m.goal, heading / np.linalg.norm(heading, axis=2, keepdims=True))
+    rows = []
+    for _ in range(12):  # pedestrians around the car (within reach of its discs) and far from it
+        car = (rng.uniform(6, 14), rng.uniform(1.5, 3.5), math.pi + rng.uniform(-0.3, 0.3), rng.uniform(0, 1.5))
+        near = [(car[0] - rng.uniform(-2, 7), car[1] + rng.uniform(-3, 3), rng.uniform(0.5, 1.5),
+                 rng.integers(len(SC.ped_goals) + 1), rng.integers(2)) for _ in range(8)]
+        far = [(rng.uniform(-15, 0), rng.uniform(-4, 4), 1.2, rng.integers(len(SC.ped_goals)), rng.integers(2))
+               for _ in range(6)]
+        rows.append(particle(car, near + far))
+    states, randoms = np.concatenate(rows), rng.random(12)
+    together = m.step_all(states, randoms)
+    each = [m.step(states, a, randoms) for a in range(m.n_actions)]
+    for part, separately in zip(together, zip(*each)):
+        assert np.array_equal(part, np.stack(separately))

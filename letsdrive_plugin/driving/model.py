@@ -28,7 +28,7 @@ from .layout import CAR_X, CAR_Y
 from .params import ModelParams, pack
 from .policy import braking_bound, rollouts, smart_action
 from .rewards import Rewards
-from .transition import Context, step_all
+from .transition import Context, step_all, step_every_action
 
 
 class CrowdDrivingPOMDP(POMDP):
@@ -66,6 +66,9 @@ class CrowdDrivingPOMDP(POMDP):
 
     def step(self, states, action, randoms):
         return step_all(states, int(action), randoms, self.ctx)
+
+    def step_all(self, states, randoms):
+        return step_every_action(np.ascontiguousarray(states), randoms, self.n_actions, self.ctx)
 
     def upper_bound(self, states):
         """Every step until the goal costs at least the time penalty, and the car covers at

@@ -20,7 +20,12 @@ from numba import njit
 from sumo_scenarios.geometry import ClearanceGrid, Obstacles
 
 from ..physics.collision import hits_building
-from ..physics.porca import crowd_step
+from ..physics.porca import (
+    crowd_step,
+    pedestrian_velocity,
+    vehicle_free_velocities,
+    vehicle_in_reach,
+)
 from ..physics.pursuit import path_target
 from ..physics.vehicle import bicycle_step
 from .actions import ACC, DEC, decode
@@ -127,8 +132,10 @@ def observe(row, n_peds, prm):
 
 
 @njit(cache=True)
-def _porca_pedestrians(row, ctx, dt):
-    """Move the attentive pedestrians of ``row`` one PORCA step around the car (in place)."""
+def _crowd(row, ctx):
+    """The particle's pedestrians as PORCA agents: positions, velocities and preferred
+    velocities (m, 2) of its non-empty slots (walkers head for their intention at their speed,
+    stoppers stand) and each agent's slot (m,)."""
     n_peds, stop_id, ped_dirs = ctx.n_peds, ctx.stop_id, ctx.ped_dirs
     pos = np.empty((n_peds, 2))
     vel = np.zeros((n_peds, 2))
@@ -147,6 +154,12 @@ def _porca_pedestrians(row, ctx, dt):
             vel[m, 0], vel[m, 1] = pref[m, 0], pref[m, 1]
         slots[m] = j
         m += 1
+    return pos[:m].copy(), vel[:m].copy(), pref[:m].copy(), slots[:m].copy()
+
+
+@njit(cache=True)
+def _discs(row, ctx):
+    """The particle's car as PORCA discs: positions and velocities (C, 2)."""
     c, s = math.cos(row[CAR_YAW]), math.sin(row[CAR_YAW])
     disc_off = ctx.disc_offsets
     dpos = np.empty((disc_off.shape[0], 2))
@@ -154,33 +167,55 @@ def _porca_pedestrians(row, ctx, dt):
     for k in range(disc_off.shape[0]):
         dpos[k, 0], dpos[k, 1] = row[CAR_X] + disc_off[k] * c, row[CAR_Y] + disc_off[k] * s
         dvel[k, 0], dvel[k, 1] = row[CAR_V] * c, row[CAR_V] * s
-    patience = np.ones(m)
-    crowd_step(pos[:m], vel[:m], pref[:m], patience, m, dpos, dvel, ctx.disc_radii, ctx.obstacles, ctx.porca_cfg, dt)
-    for q in range(m):
+    return dpos, dvel
+
+
+@njit(cache=True)
+def _place_attentive(row, slots, pos):
+    """Write the PORCA positions of the attentive pedestrians; the distracted ones are moved
+    by :func:`_walk`."""
+    for q in range(slots.shape[0]):
         b = CAR_COLS + PED_COLS * slots[q]
-        if int(row[b + PED_MODE]) == ATTENTIVE:  # distracted pedestrians are moved by the caller
+        if int(row[b + PED_MODE]) == ATTENTIVE:
             row[b + PED_X], row[b + PED_Y] = pos[q, 0], pos[q, 1]
 
 
 @njit(cache=True)
-def advance(row, action, u, ctx):
-    """Step one particle ``row`` in place by one decision; returns (reward, observation, terminal)."""
-    prm, n_peds, path, goal = ctx.prm, ctx.n_peds, ctx.path, ctx.goal
-    noise = _uniforms(u, 2 + 2 * n_peds)
-    dt = prm[K_DT]
+def _porca_pedestrians(row, ctx, dt):
+    """Move the attentive pedestrians of ``row`` one PORCA step around the car (in place)."""
+    pos, vel, pref, slots = _crowd(row, ctx)
+    dpos, dvel = _discs(row, ctx)
+    m = slots.shape[0]
+    crowd_step(pos, vel, pref, np.ones(m), m, dpos, dvel, ctx.disc_radii, ctx.obstacles, ctx.porca_cfg, dt)
+    _place_attentive(row, slots, pos)
+
+
+@njit(cache=True)
+def _move_car(row, action, noise, ctx):
+    """The car's part of a step (in place): returns (path index, acceleration id)."""
+    prm, path = ctx.prm, ctx.path
     idx, steer, acc_id, accel = decode(action, ctx.joint, row, path, prm)
     if noise[0] < prm[K_NOISE]:
         accel = 0.0
+    dt = prm[K_DT]
     x, y, yaw, v = row[CAR_X], row[CAR_Y], row[CAR_YAW], row[CAR_V]
     for _ in range(3):
         x, y, yaw, v = bicycle_step(x, y, yaw, v, steer, accel, dt / 3.0, prm[K_WB], prm[K_MAX_STEER], prm[K_VMAX])
     row[CAR_X], row[CAR_Y], row[CAR_YAW], row[CAR_V] = x, y, yaw, v
     idx, _, _ = path_target(path, x, y, idx, 0.0)
     row[CAR_PATH_INDEX] = idx
+    return idx, acc_id
+
+
+@njit(cache=True)
+def _walk(row, noise, ctx):
+    """The pedestrians PORCA does not move (in place): with goal-directed pedestrians in the
+    tree all walkers, with PORCA the distracted ones; each walks toward its goal with heading
+    noise, an attentive one never into the car (plus half a metre)."""
+    prm, dt = ctx.prm, ctx.prm[K_DT]
+    x, y, yaw = row[CAR_X], row[CAR_Y], row[CAR_YAW]
     c, s = math.cos(yaw), math.sin(yaw)
-    if ctx.porca:  # attentive pedestrians by PORCA; the distracted ones walk on below
-        _porca_pedestrians(row, ctx, dt)
-    for j in range(n_peds):
+    for j in range(ctx.n_peds):
         b = CAR_COLS + PED_COLS * j
         it = int(row[b + PED_INTENTION])
         attentive = int(row[b + PED_MODE]) == ATTENTIVE
@@ -191,12 +226,20 @@ def advance(row, action, u, ctx):
         a = math.atan2(ctx.ped_dirs[j, it, 1], ctx.ped_dirs[j, it, 0]) + z * prm[K_HEAD]
         speed = row[b + PED_SPEED]
         nx, ny = row[b + PED_X] + speed * dt * math.cos(a), row[b + PED_Y] + speed * dt * math.sin(a)
-        if attentive:  # never step into the car (plus half a metre)
+        if attentive:
             dx, dy = nx - x, ny - y
             lon, lat = c * dx + s * dy, -s * dx + c * dy
             if -prm[K_REAR] - 0.5 < lon < prm[K_FRONT] + 0.5 and abs(lat) < prm[K_HW] + 0.5:
                 continue
         row[b + PED_X], row[b + PED_Y] = nx, ny
+
+
+@njit(cache=True)
+def _outcome(row, idx, acc_id, ctx):
+    """The step's (reward, observation, terminal) once everybody has moved."""
+    prm, n_peds, path, goal = ctx.prm, ctx.n_peds, ctx.path, ctx.goal
+    x, y, yaw, v = row[CAR_X], row[CAR_Y], row[CAR_YAW], row[CAR_V]
+    c, s = math.cos(yaw), math.sin(yaw)
     reward = prm[K_TIME] + (prm[K_ACC] if acc_id == DEC or (acc_id == ACC and prm[K_ACC_UP] > 0) else 0.0)
     if ctx.joint:
         d_path = math.hypot(path[idx, 0] - x, path[idx, 1] - y)
@@ -222,6 +265,17 @@ def advance(row, action, u, ctx):
 
 
 @njit(cache=True)
+def advance(row, action, u, ctx):
+    """Step one particle ``row`` in place by one decision; returns (reward, observation, terminal)."""
+    noise = _uniforms(u, 2 + 2 * ctx.n_peds)
+    idx, acc_id = _move_car(row, action, noise, ctx)
+    if ctx.porca:  # attentive pedestrians by PORCA; the distracted ones walk on below
+        _porca_pedestrians(row, ctx, ctx.prm[K_DT])
+    _walk(row, noise, ctx)
+    return _outcome(row, idx, acc_id, ctx)
+
+
+@njit(cache=True)
 def step_all(states, action, randoms, ctx):
     """All particles (K, D) under ``action``: (next states, rewards, observations, terminals)."""
     k = states.shape[0]
@@ -231,4 +285,43 @@ def step_all(states, action, randoms, ctx):
     term = np.empty(k, np.bool_)
     for i in range(k):
         rewards[i], obs[i], term[i] = advance(nxt[i], action, randoms[i], ctx)
+    return nxt, rewards, obs, term
+
+
+@njit(cache=True)
+def step_every_action(states, randoms, n_actions, ctx):
+    """All particles (K, D) under every action, as one expansion needs them: next states
+    (A, K, D), rewards, observations, terminals (A, K) — the same numbers as :func:`step_all`
+    per action.  The PORCA step shares what does not depend on the car: each scenario's
+    pedestrians get their car-free velocities once, and only those within reach of the car's
+    discs after an action are solved again for it."""
+    k, width = states.shape
+    nxt = np.empty((n_actions, k, width))
+    rewards = np.empty((n_actions, k))
+    obs = np.empty((n_actions, k), np.int64)
+    term = np.empty((n_actions, k), np.bool_)
+    dt, cfg = ctx.prm[K_DT], ctx.porca_cfg
+    for i in range(k):
+        noise = _uniforms(randoms[i], 2 + 2 * ctx.n_peds)
+        pos, vel, pref, slots = _crowd(states[i], ctx)
+        m = slots.shape[0]
+        if ctx.porca:
+            free, ranges = vehicle_free_velocities(pos, vel, pref, m, ctx.obstacles, cfg, dt)
+        moved = np.empty_like(pos)
+        for a in range(n_actions):
+            row = nxt[a, i]
+            row[:] = states[i]
+            idx, acc_id = _move_car(row, a, noise, ctx)
+            if ctx.porca:
+                dpos, dvel = _discs(row, ctx)
+                for q in range(m):
+                    if vehicle_in_reach(pos[q, 0], pos[q, 1], ranges[q], dpos, ctx.disc_radii, cfg):
+                        vx, vy = pedestrian_velocity(q, pos, vel, pref, m, dpos, dvel, ctx.disc_radii, ctx.obstacles,
+                                                     cfg, dt)
+                    else:
+                        vx, vy = free[q, 0], free[q, 1]
+                    moved[q, 0], moved[q, 1] = pos[q, 0] + vx * dt, pos[q, 1] + vy * dt
+                _place_attentive(row, slots, moved)
+            _walk(row, noise, ctx)
+            rewards[a, i], obs[a, i], term[a, i] = _outcome(row, idx, acc_id, ctx)
     return nxt, rewards, obs, term

@@ -131,15 +131,13 @@ def _insert_neighbour(nb, nb_d, k, cap, j, d):
 
 
 @njit(cache=True)
-def _pedestrian_velocity(i, pos, vel, pref, patience, n_peds, veh_pos, veh_vel, veh_r,
-                         obstacles, cfg, dt, lines, scratch, nb, nb_d, result):
+def _pedestrian_neighbours(i, pos, n_peds, cfg, nb, nb_d):
+    """The nearest pedestrians of pedestrian ``i`` (at most ``max_neighbors`` within
+    ``neighbor_dist``) into nb[:k], by squared distance nb_d; returns k and the squared
+    distance within which a vehicle disc's edge would join them."""
     px, py = pos[i, 0], pos[i, 1]
-    vx, vy = vel[i, 0], vel[i, 1]
-    r = cfg[P_RADIUS]
-    vmax = cfg[P_VMAX]
     cap = int(cfg[P_MAXN])
     range_sq = cfg[P_NDIST] * cfg[P_NDIST]
-    # Neighbours: pedestrians j < n_peds, vehicle discs encoded as n_peds + k.
     k = 0
     for j in range(n_peds):
         if j != i:
@@ -149,6 +147,37 @@ def _pedestrian_velocity(i, pos, vel, pref, patience, n_peds, veh_pos, veh_vel, 
                 k = _insert_neighbour(nb, nb_d, k, cap, j, d)
                 if k == cap:
                     range_sq = nb_d[k - 1]
+    return k, range_sq
+
+
+@njit(cache=True)
+def vehicle_in_reach(px, py, range_sq, veh_pos, veh_r, cfg):
+    """Whether a pedestrian at (px, py) whose neighbour range is ``range_sq`` has the vehicle
+    among its neighbours: a disc's edge within the range, or the front disc within
+    ``force_vehicle_dist``.  Without it the pedestrian's PORCA velocity is the one it would have
+    with no vehicle at all."""
+    for c in range(veh_pos.shape[0]):
+        dx, dy = veh_pos[c, 0] - px, veh_pos[c, 1] - py
+        e = max(math.sqrt(dx * dx + dy * dy) - veh_r[c], 0.0)
+        if e * e < range_sq:
+            return True
+    if veh_pos.shape[0] == 0:
+        return False
+    c = veh_pos.shape[0] - 1
+    dx, dy = veh_pos[c, 0] - px, veh_pos[c, 1] - py
+    return dx * dx + dy * dy < cfg[P_FORCE] * cfg[P_FORCE]
+
+
+@njit(cache=True)
+def _pedestrian_velocity(i, pos, vel, pref, patience, n_peds, veh_pos, veh_vel, veh_r,
+                         obstacles, cfg, dt, lines, scratch, nb, nb_d, result):
+    px, py = pos[i, 0], pos[i, 1]
+    vx, vy = vel[i, 0], vel[i, 1]
+    r = cfg[P_RADIUS]
+    vmax = cfg[P_VMAX]
+    cap = int(cfg[P_MAXN])
+    # Neighbours: pedestrians j < n_peds, vehicle discs encoded as n_peds + k.
+    k, range_sq = _pedestrian_neighbours(i, pos, n_peds, cfg, nb, nb_d)
     n_disc = veh_pos.shape[0]
     has_vehicle = False
     for c in range(n_disc):
@@ -218,6 +247,42 @@ def _pedestrian_velocity(i, pos, vel, pref, patience, n_peds, veh_pos, veh_vel, 
 
 
 @njit(cache=True)
+def _buffers(n_obstacle_vertices, cfg, n_disc):
+    lines = np.empty((MAX_LINES + n_obstacle_vertices, 4))
+    cap = int(cfg[P_MAXN]) + 1
+    return lines, np.empty_like(lines), np.empty(cap + n_disc, np.int64), np.empty(cap + n_disc), np.empty(2)
+
+
+@njit(cache=True)
+def vehicle_free_velocities(pos, vel, pref, n_peds, obstacles, cfg, dt):
+    """What every pedestrian's PORCA velocity (N, 2) would be with no vehicle, and its
+    neighbour range (N,) (squared, for :func:`vehicle_in_reach`): shared by every position of
+    the car that stays out of that pedestrian's reach."""
+    lines, scratch, nb, nb_d, result = _buffers(obstacles.point.shape[0], cfg, 0)
+    none = np.empty((0, 2))
+    patience = np.ones(n_peds)
+    out = np.empty((n_peds, 2))
+    ranges = np.empty(n_peds)
+    for i in range(n_peds):
+        _pedestrian_velocity(i, pos, vel, pref, patience, n_peds, none, none, np.empty(0), obstacles, cfg, dt,
+                             lines, scratch, nb, nb_d, result)
+        out[i, 0], out[i, 1] = result[0], result[1]
+        ranges[i] = _pedestrian_neighbours(i, pos, n_peds, cfg, nb, nb_d)[1]
+    return out, ranges
+
+
+@njit(cache=True)
+def pedestrian_velocity(i, pos, vel, pref, n_peds, veh_pos, veh_vel, veh_r, obstacles, cfg, dt):
+    """Pedestrian ``i``'s PORCA velocity (vx, vy) at patience 1, everybody as they are (the
+    velocity :func:`crowd_step` gives it from the same state)."""
+    lines, scratch, nb, nb_d, result = _buffers(obstacles.point.shape[0], cfg, veh_pos.shape[0])
+    patience = np.ones(n_peds)
+    _pedestrian_velocity(i, pos, vel, pref, patience, n_peds, veh_pos, veh_vel, veh_r, obstacles, cfg, dt,
+                         lines, scratch, nb, nb_d, result)
+    return result[0], result[1]
+
+
+@njit(cache=True)
 def crowd_step(pos, vel, pref, patience, n_peds, veh_pos, veh_vel, veh_r,
                obstacles, cfg, dt):
     """One synchronous PORCA step of the first ``n_peds`` pedestrians (in place).
@@ -228,13 +293,8 @@ def crowd_step(pos, vel, pref, patience, n_peds, veh_pos, veh_vel, veh_r,
     :meth:`PorcaParams.as_array`.  All new velocities are computed from the old state, then
     every pedestrian moves by v dt.
     """
-    lines = np.empty((MAX_LINES + obstacles.point.shape[0], 4))
-    scratch = np.empty_like(lines)
-    cap = int(cfg[P_MAXN]) + 1
-    nb = np.empty(cap + veh_pos.shape[0], np.int64)
-    nb_d = np.empty(cap + veh_pos.shape[0])
+    lines, scratch, nb, nb_d, result = _buffers(obstacles.point.shape[0], cfg, veh_pos.shape[0])
     new_vel = np.empty((n_peds, 2))
-    result = np.empty(2)
     for i in range(n_peds):
         _pedestrian_velocity(i, pos, vel, pref, patience, n_peds, veh_pos, veh_vel, veh_r,
                              obstacles, cfg, dt, lines, scratch, nb, nb_d, result)
@@ -299,12 +359,7 @@ def pedestrian_responses(i, prefs, pos, vel, patience, n_peds, veh_pos, veh_vel,
                          obstacles, cfg, dt):
     """PORCA velocity (G, 2) of pedestrian ``i`` for each candidate preferred velocity in
     ``prefs`` (G, 2), everybody else as they are: the attentive prediction of the belief."""
-    lines = np.empty((MAX_LINES + obstacles.point.shape[0], 4))
-    scratch = np.empty_like(lines)
-    cap = int(cfg[P_MAXN]) + 1
-    nb = np.empty(cap + veh_pos.shape[0], np.int64)
-    nb_d = np.empty(cap + veh_pos.shape[0])
-    result = np.empty(2)
+    lines, scratch, nb, nb_d, result = _buffers(obstacles.point.shape[0], cfg, veh_pos.shape[0])
     pref = np.zeros_like(pos)
     out = np.empty((prefs.shape[0], 2))
     for g in range(prefs.shape[0]):
