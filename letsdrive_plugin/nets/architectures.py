@@ -10,7 +10,7 @@ their full size (GPPN l_h 50, k 5, f 7; width-32 trunk) for machines with a GPU.
 """
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 
 import torch
 from torch import nn
@@ -155,11 +155,6 @@ def make_net(arch: str) -> DriveNet:
     if arch not in ARCHS:
         raise ValueError(f"unknown architecture {arch!r}; known: {', '.join(ARCHS)}")
     return DriveNet(ARCHS[arch])
-
-
-def arch_config(net: DriveNet) -> dict:
-    """The net's configuration as plain data (for a checkpoint's manifest)."""
-    return asdict(net.config)
 
 
 def count_macs(net: DriveNet, size: int = 32) -> int:
