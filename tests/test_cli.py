@@ -15,7 +15,7 @@ def one_error_line(proc):
 @pytest.mark.parametrize("args, needle", [
     (["drive", "--map", "atlantis"], "unknown map"),
     (["drive", "--planner", "autopilot"], "unknown planner"),
-    (["drive", "--mirror", "gui"], "mirror"),
+    (["drive", "--mirror", "traci"], "mirror"),
     (["drive", "--peds", "-1"], "n_peds"),
     (["drive", "--render", "out.avi"], ".gif or .mp4"),
     (["evaluate", "--planners", "nh-porca,autopilot", "--out", "x"], "unknown planner"),
@@ -133,3 +133,8 @@ def test_sumo_writes_the_drive_in_its_own_formats(cli, tmp_path):
     assert trip.stat().st_size > 0
     paths = json.loads(cli("maps", "path", "t-12", "--json").stdout)
     assert paths["sumocfg"].endswith("t-12.sumocfg") and os.path.exists(paths["net"])
+
+
+def test_watching_in_sumo_gui_needs_a_display(cli):
+    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
+    assert "sumo-gui needs a display" in one_error_line(cli("drive", "--gui", "--max-time", "1", env=env))

@@ -19,7 +19,8 @@ def drive_parser() -> ArgumentParser:
     p.add_argument("--map", default="cross-10", help="map name (letsdrive maps) or a JSON map description")
     p.add_argument("--planner", default="nh-porca", help=f"one of: {', '.join(PLANNERS)}")
     p.add_argument("--seed", type=int, default=0, help="drive seed: start, goal and crowd")
-    p.add_argument("--mirror", default="sumo", help="sumo (libsumo mirror, default) or none")
+    p.add_argument("--mirror", default="sumo", help="sumo (libsumo mirror), gui (sumo-gui, needs a display) or none")
+    p.add_argument("--gui", action="store_true", help="watch the drive live in sumo-gui (--mirror gui)")
     p.add_argument("--peds", type=int, default=None, help="pedestrians on the map (default 30)")
     p.add_argument("--max-time", type=float, default=120.0, help="seconds before a timeout")
     p.add_argument("--stop-on-collision", action="store_true", help="end the drive at the first collision")
@@ -60,6 +61,8 @@ def main(argv: list[str]) -> int:
     from .crowd import CrowdConfig
     from .drive import DriveConfig, run_drive
 
+    if args.gui:
+        args.mirror = "gui"
     try:
         config = DriveConfig(map=args.map, planner=args.planner, seed=args.seed, mirror=args.mirror,
                              max_time=args.max_time, stop_on_collision=args.stop_on_collision,
@@ -75,7 +78,7 @@ def main(argv: list[str]) -> int:
     sumo_args = []
     for option, path in (("--fcd-output", args.fcd), ("--tripinfo-output", args.tripinfo)):
         if path is not None:
-            if args.mirror != "sumo":
+            if args.mirror == "none":
                 raise UserError(f"--fcd and --tripinfo are written by SUMO: they need --mirror sumo, not {args.mirror}")
             folder = Path(path).resolve().parent
             if not folder.is_dir() or not os.access(folder, os.W_OK):

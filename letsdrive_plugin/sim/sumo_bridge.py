@@ -8,7 +8,8 @@ vehicle's *front-bumper centre* and a *navigational* angle (degrees, 0 = north, 
 libsumo holds one simulation per process and silently replaces the first on a second
 ``start``.  :class:`SumoMirror` therefore runs the first simulation of a process in libsumo
 (in-process, fast) and, with ``backend="auto"``, any further one as a SUMO child process over
-TraCI (same API, slower per call); ``backend="libsumo"`` refuses a second one instead.
+TraCI (same API, slower per call); ``backend="libsumo"`` refuses a second one instead;
+``backend="gui"`` runs sumo-gui over TraCI, to watch a drive live (it needs a display).
 """
 from __future__ import annotations
 
@@ -16,6 +17,7 @@ import contextlib
 import io
 import itertools
 import math
+import os
 from pathlib import Path
 
 import libsumo
@@ -25,7 +27,7 @@ from sumo_scenarios import UserError
 EGO_ID = "ego"
 EGO_TYPE = "letsdrive_ego"
 
-BACKENDS = ("auto", "libsumo", "traci")
+BACKENDS = ("auto", "libsumo", "traci", "gui")
 
 _active: "SumoMirror | None" = None  # the simulation that holds libsumo
 _labels = itertools.count()
@@ -64,13 +66,18 @@ class SumoMirror:
             "--no-step-log", "--no-warnings", "--duration-log.disable",
             "--collision.action", "none", "--intermodal-collision.action", "none", *extra_args,
         ]
-        if backend == "traci" or (backend == "auto" and _active is not None):
+        if backend == "gui" and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+            raise UserError("sumo-gui needs a display (DISPLAY is not set); run headless and write the drive "
+                            "with --fcd FILE, or --render a GIF/MP4")
+        if backend in ("traci", "gui") or (backend == "auto" and _active is not None):
             import sumolib
             import traci
 
             self.label = f"letsdrive-{next(_labels)}"
+            binary = [sumolib.checkBinary("sumo-gui"), "--start", "--quit-on-end", "--delay",
+                      str(int(1000 * step_length))] if backend == "gui" else [sumolib.checkBinary("sumo")]
             with contextlib.redirect_stdout(io.StringIO()):  # traci prints its connection retries
-                traci.start([sumolib.checkBinary("sumo"), *cmd[1:]], label=self.label)
+                traci.start([*binary, *cmd[1:]], label=self.label)
             self.sim = traci.getConnection(self.label)
         else:
             libsumo.start(cmd)

@@ -27,7 +27,7 @@ from ..physics.vehicle import CarState, VehicleParams
 from ..planners import Command, Observation, Task
 from .crowd import Crowd, CrowdConfig
 
-MIRRORS = ("sumo", "none")
+MIRRORS = ("sumo", "gui", "none")  # libsumo, sumo-gui (watch it live), no SUMO
 RUNNING = "running"
 MIN_COLLISION_SPEED = 1e-3  # m/s; a pedestrian walking into a standing car is not counted (authors' rule)
 
@@ -87,7 +87,7 @@ def choose_start_goal(scenario: Scenario, rng: np.random.Generator) -> tuple[int
 
 class World:
     """One seeded drive's world.  ``seed`` fixes the start, the goal, the crowd and the seed
-    handed to the planner (:meth:`task`); ``mirror`` is "sumo" (libsumo) or "none".  Times in
+    handed to the planner (:meth:`task`); ``mirror`` is "sumo" (libsumo), "gui" (sumo-gui) or "none".  Times in
     s, distances in m.  Counters: ``pedestrian_collisions``, ``building_collisions`` (onsets)
     and ``path_length`` (m the rear axle travelled)."""
 
@@ -112,11 +112,12 @@ class World:
         self.pedestrian_collisions = self.building_collisions = 0
         self.path_length = 0.0
         self.mirror = None
-        if mirror == "sumo":
+        if mirror != "none":
             from .sumo_bridge import SumoMirror  # libsumo loads only when mirroring
 
             self.mirror = SumoMirror(scenario.sumocfg, crowd.n_peds, seed, vehicle.front, vehicle.rear,
-                                     2 * vehicle.half_width, step_length=sim_dt, extra_args=tuple(sumo_args))
+                                     2 * vehicle.half_width, step_length=sim_dt, extra_args=tuple(sumo_args),
+                                     backend="gui" if mirror == "gui" else "auto")
 
     def task(self) -> Task:
         """What a planner is told before the drive."""
