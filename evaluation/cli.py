@@ -1,4 +1,5 @@
-"""``letsdrive evaluate``: planners x map sets, resumable, with the paper's table."""
+"""``letsdrive evaluate`` (planners x map sets, resumable, with the paper's table) and
+``letsdrive render`` (an evaluated drive's animation from its saved trajectory, no re-driving)."""
 from __future__ import annotations
 
 import sys
@@ -23,3 +24,46 @@ def main(argv: list[str]) -> int:
     rows = run_evaluation(jobs, args.out, workers=args.workers, progress=not args.no_progress)
     print(f"{len(rows)}/{len(jobs)} drives in {args.out}/episodes.jsonl; table in {args.out}/summary.md", file=sys.stderr)
     return 0 if len(rows) == len(jobs) else 1
+
+
+def render_main(argv: list[str]) -> int:
+    import json
+
+    from sumo_scenarios import UserError, load_scenario
+
+    p = ArgumentParser(prog="letsdrive render", description="Animate a drive of an evaluation from its saved trajectory.")
+    p.add_argument("run", help="an evaluation folder run with --trajectories")
+    p.add_argument("--seed", type=int, required=True, help="the drive's seed")
+    p.add_argument("--planner", default=None, help="the planner, if the folder holds several")
+    p.add_argument("-o", "--out", required=True, help="animation file (.gif or .mp4)")
+    p.add_argument("--fps", type=float, default=10.0, help="frames per second")
+    args = p.parse_args(argv)
+    from letsdrive_plugin.sim.render import (
+        animation_frames,
+        check_animation_path,
+        write_animation,
+    )
+
+    from .runner import load_trajectory
+
+    check_animation_path(args.out)
+    log = Path(args.run) / "episodes.jsonl"
+    if not log.exists():
+        raise UserError(f"{args.run} is not an evaluation folder (no episodes.jsonl)")
+    rows = [r for r in map(json.loads, log.read_text().splitlines())
+            if r["seed"] == args.seed and args.planner in (None, r["planner"])]
+    if len({r["planner"] for r in rows}) > 1:
+        raise UserError(f"seed {args.seed} was driven by {', '.join(sorted({r['planner'] for r in rows}))}: "
+                        "choose one with --planner")
+    if not rows:
+        raise UserError(f"{log} has no drive with seed {args.seed}" + (f" by {args.planner}" if args.planner else ""))
+    row = rows[0]
+    if "trajectory" not in row:
+        raise UserError("the drive was not saved; rerun the evaluation into a new folder with --trajectories")
+    frames = load_trajectory(Path(row["trajectory"]))
+    dt = frames[1].t - frames[0].t if len(frames) > 1 else 0.1
+    step = max(1, int(round(1.0 / (args.fps * dt))))
+    images = animation_frames(load_scenario(row["map"]), frames, row["goal_arm"],
+                              f"{row['map']} {row['planner']} seed {row['seed']}", every=step)
+    print(f"animation: {write_animation(images, args.out, fps=args.fps)}", file=sys.stderr)
+    return 0

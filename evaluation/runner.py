@@ -11,6 +11,7 @@ import numpy as np
 from letsdrive_plugin.runs.executors import Executor
 from letsdrive_plugin.runs.jobs import EpisodeJob, run_jobs
 from letsdrive_plugin.runs.records import EpisodeStore, RunLock, check_settings
+from letsdrive_plugin.sim.drive import Frame
 
 from .report import write_summary
 
@@ -38,6 +39,14 @@ def save_trajectory(result, folder: Path) -> Path:
                         intention=np.stack([x.intention for x in f]).astype(np.int16),
                         colliding=np.array([x.colliding for x in f]))
     return path
+
+
+def load_trajectory(path: Path) -> list[Frame]:
+    """The frames of a drive saved by :func:`save_trajectory`."""
+    with np.load(path) as z:
+        return [Frame(float(t), car, pos, intention, bool(hit))
+                for t, car, pos, intention, hit in zip(z["t"], z["car"], z["ped_pos"].astype(np.float64),
+                                                       z["intention"].astype(np.int64), z["colliding"])]
 
 
 def run_settings(jobs: list[EpisodeJob]) -> dict:

@@ -98,6 +98,16 @@ def test_trajectory_files_hold_the_recorded_drive(cli, tmp_path):
     data = np.load(row["trajectory"])
     assert data["car"].shape == (len(data["t"]), 4) and data["ped_pos"].shape[1:] == (30, 2)
     assert data["t"][-1] == pytest.approx(row["time"])
+    # ... and animate without driving again.
+    gif = tmp_path / "again.gif"
+    proc = cli("render", tmp_path, "--seed", "0", "-o", gif, "--fps", "5")
+    assert proc.returncode == 0 and proc.stdout == "", proc.stderr
+    from PIL import Image
+
+    with Image.open(gif) as im:
+        assert im.n_frames == len(range(0, len(data["t"]), 2)) + (len(data["t"]) - 1) % 2
+    missing = cli("render", tmp_path, "--seed", "7", "-o", gif)
+    assert missing.returncode == 2 and "no drive with seed 7" in missing.stderr
 
 
 def _children(pid: int) -> set[int]:

@@ -65,21 +65,26 @@ class TopDownView:
         return cv2.cvtColor(img, cv2.COLOR_BGR2RGB)
 
 
-def drive_frames(result: DriveResult, vehicle: VehicleParams = VehicleParams(), px_per_m: float = 10.0,
-                 every: int = 2) -> list[np.ndarray]:
-    """RGB frames of a recorded drive, every ``every``-th step and the last."""
-    if not result.frames:
+def animation_frames(scenario: Scenario, frames: list[Frame], goal_arm: int, caption: str,
+                     vehicle: VehicleParams = VehicleParams(), px_per_m: float = 10.0, every: int = 2) -> list[np.ndarray]:
+    """RGB images of recorded ``frames``, every ``every``-th step and the last."""
+    if not frames:
         raise UserError("this drive was not recorded; run it with record=True")
-    scenario = result.scenario
     view = TopDownView(scenario, vehicle, px_per_m)
-    goal = scenario.ego_goals[result.goal_arm]
-    caption = f"{scenario.name} {result.planner} seed {result.seed}"
+    goal = scenario.ego_goals[goal_arm]
     trail, out = [], []
-    for k, f in enumerate(result.frames):
+    for k, f in enumerate(frames):
         trail.append(f.car[:2])
-        if k % every == 0 or k == len(result.frames) - 1:
+        if k % every == 0 or k == len(frames) - 1:
             out.append(view.draw(f, goal, trail, caption))
     return out
+
+
+def drive_frames(result: DriveResult, vehicle: VehicleParams = VehicleParams(), px_per_m: float = 10.0,
+                 every: int = 2) -> list[np.ndarray]:
+    """RGB images of a drive run with ``record=True``."""
+    return animation_frames(result.scenario, result.frames, result.goal_arm,
+                            f"{result.map} {result.planner} seed {result.seed}", vehicle, px_per_m, every)
 
 
 def check_animation_path(path: str | Path) -> Path:
