@@ -27,7 +27,6 @@ def main(argv: list[str]) -> int:
 
 
 def render_main(argv: list[str]) -> int:
-    import json
 
     from sumo_scenarios import UserError, load_scenario
 
@@ -44,19 +43,16 @@ def render_main(argv: list[str]) -> int:
         write_animation,
     )
 
+    from .report import read_rows
     from .runner import load_trajectory
 
     check_animation_path(args.out)
-    log = Path(args.run) / "episodes.jsonl"
-    if not log.exists():
-        raise UserError(f"{args.run} is not an evaluation folder (no episodes.jsonl)")
-    rows = [r for r in map(json.loads, log.read_text().splitlines())
-            if r["seed"] == args.seed and args.planner in (None, r["planner"])]
+    rows = [r for r in read_rows(Path(args.run)) if r["seed"] == args.seed and args.planner in (None, r["planner"])]
     if len({r["planner"] for r in rows}) > 1:
         raise UserError(f"seed {args.seed} was driven by {', '.join(sorted({r['planner'] for r in rows}))}: "
                         "choose one with --planner")
     if not rows:
-        raise UserError(f"{log} has no drive with seed {args.seed}" + (f" by {args.planner}" if args.planner else ""))
+        raise UserError(f"{args.run} has no drive with seed {args.seed}" + (f" by {args.planner}" if args.planner else ""))
     row = rows[0]
     if "trajectory" not in row:
         raise UserError("the drive was not saved; rerun the evaluation into a new folder with --trajectories")
@@ -66,4 +62,16 @@ def render_main(argv: list[str]) -> int:
     images = animation_frames(load_scenario(row["map"]), frames, row["goal_arm"],
                               f"{row['map']} {row['planner']} seed {row['seed']}", every=step)
     print(f"animation: {write_animation(images, args.out, fps=args.fps)}", file=sys.stderr)
+    return 0
+
+
+def report_main(argv: list[str]) -> int:
+    p = ArgumentParser(prog="letsdrive report", description="One markdown report comparing evaluation folders, "
+                                                           "beside the paper's Tables I and II.")
+    p.add_argument("runs", nargs="+", help="evaluation folders")
+    p.add_argument("-o", "--out", default="report.md", help="the report (markdown; plots linked relative to it)")
+    args = p.parse_args(argv)
+    from .report import write_report
+
+    print(write_report([Path(r) for r in args.runs], Path(args.out)))
     return 0

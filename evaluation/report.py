@@ -3,10 +3,12 @@ plots beside them (summary.png per map set, summary-maps.png per map)."""
 from __future__ import annotations
 
 import csv
+import json
+import os
 from collections import defaultdict
 from pathlib import Path
 
-from sumo_scenarios import map_sets
+from sumo_scenarios import UserError, map_sets
 
 from .metrics import summarize
 from .plots import plot_groups
@@ -60,3 +62,54 @@ def write_summary(rows: list[dict], out_dir: Path) -> tuple[Path, Path]:
             w.writeheader()
             w.writerows(csv_rows)
     return md_path, csv_path
+
+
+def read_rows(run: Path) -> list[dict]:
+    """The finished drives of an evaluation folder, read only (a torn last line is skipped)."""
+    log = Path(run) / "episodes.jsonl"
+    if not log.exists():
+        raise UserError(f"{run} is not an evaluation folder (no episodes.jsonl)")
+    rows = []
+    for line in log.read_text().splitlines():
+        try:
+            rows.append(json.loads(line))
+        except json.JSONDecodeError:
+            break
+    return rows
+
+
+def _paper_rows(table: dict) -> list[str]:
+    return [f"| {name} | {c:.3f} | {s:.3f} | {t:.1f} ± {te:.2f} | {d:.1f} ± {de:.2f} |"
+            for name, (c, s, t, te, d, de) in table.items()]
+
+
+def write_report(runs: list[Path], out: Path) -> Path:
+    """One markdown report comparing evaluation folders: each run's per-map-set table and plots
+    (linked, relative to the report), then the paper's Tables I and II for reference."""
+    from .paper import TABLE_I, TABLE_II
+
+    out = Path(out)
+    md = ["# Evaluation report", ""]
+    header = "| map set | planner | settings | drives | collision rate | success rate | time-to-goal (s) | # decelerations |"
+    for run in runs:
+        run = Path(run)
+        rows = read_rows(run)
+        md += [f"## {run}", "", f"{len(rows)} drives.", "", header, "|" + "---|" * 8]
+        for (where, planner, settings), group in _groups(rows, per_map=False).items():
+            st = summarize(group)
+            md.append("| " + " | ".join([where, planner, settings or "-", str(len(group))] + [
+                st[c].fmt(1 if c in ("time_to_goal", "decelerations") else 3)
+                for c in ("collision_rate", "success_rate", "time_to_goal", "decelerations")]) + " |")
+        if (run / "summary.png").exists():
+            md += ["", f"![{run} per map set]({os.path.relpath(run / 'summary.png', out.parent)})"]
+        md.append("")
+    paper_header = "| algorithm | collision rate | success rate | time-to-goal (s) | # decelerations |"
+    md += ["## The paper (Cai et al., RSS 2019)", "", "Table I, training maps:", "", paper_header, "|---|---|---|---|---|",
+           *_paper_rows(TABLE_I), ""]
+    for name, table in TABLE_II.items():
+        md += [f"Table II, test {name}:", "", paper_header, "|---|---|---|---|---|", *_paper_rows(table), ""]
+    try:
+        out.write_text("\n".join(md))
+    except OSError as exc:
+        raise UserError(f"cannot write {out}: {exc.strerror or exc}") from None
+    return out

@@ -12,6 +12,7 @@ COMMANDS = {
     "drive": ("letsdrive_plugin.sim.cli", "run one seeded drive, optionally rendered to a GIF/MP4"),
     "evaluate": ("evaluation.cli", "batch-evaluate planners over map sets (resumable)"),
     "render": ("evaluation.cli:render_main", "animate an evaluated drive from its saved trajectory"),
+    "report": ("evaluation.cli:report_main", "one markdown report comparing evaluation folders and the paper"),
     "collect": ("training.cli", "collect expert demonstrations for the networks (resumable)"),
     "train": ("training.cli:train_main", "train the policy and value networks on a dataset (resumable)"),
     "bench": ("letsdrive_plugin.bench", "benchmarks: porca, drive, planner, hybrid-astar, despot, raster, env, nets"),

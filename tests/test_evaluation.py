@@ -165,3 +165,15 @@ def test_ctrl_c_stops_an_evaluation_in_one_line_and_it_resumes(tmp_path):
     assert done.returncode == 0, done.stderr
     seeds = [json.loads(line)["seed"] for line in (out / "episodes.jsonl").read_text().splitlines()]
     assert len(seeds) == len(set(seeds)) and set(range(6)) <= set(seeds) and len(seeds) < 400
+
+
+def test_a_report_compares_runs_beside_the_paper(cli, tmp_path):
+    out = tmp_path / "report.md"
+    proc = cli("report", "results/train-table", "results/nh-porca-train-dense", "-o", out)
+    assert proc.returncode == 0, proc.stderr
+    text = out.read_text()
+    assert "| train | decoupled-pomdp | peds=30,max_time=120,trials=100 | 100 | 0.010 ± 0.010 | 1.000 ± 0.000 |" in text
+    assert "| lets-drive | 0.002 | 0.998 | 29.6 ± 0.41 | 18.2 ± 0.54 |" in text and "Table II, test Map 3" in text
+    assert "train-table/summary.png" in text
+    bad = cli("report", tmp_path / "nothing", "-o", out)
+    assert bad.returncode == 2 and "not an evaluation folder" in bad.stderr
