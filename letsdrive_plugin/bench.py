@@ -19,12 +19,15 @@
   the largest difference from the OpenCV 1024-pixel pyramid reference.
 - ``bench env --mirror sumo|none``: env steps (decisions) per second of
   ``letsdrive/Map-v0`` with random joint actions and history-image observations.
+- ``bench memory --drives N``: resident memory of one process driving N NH-PORCA drives
+  (SUMO mirror on, a new SUMO each), sampled every 100 drives.
 - ``bench nets --arch NAME``: multiply-adds per image and milliseconds per batch of 20 images
   (a search expansion's new nodes) of a network, torch on one thread, the median of repeats.
 """
 from __future__ import annotations
 
 import json
+import os
 import sys
 import time
 from dataclasses import replace
@@ -80,6 +83,27 @@ def bench_drive(peds: int, mirror: str, drives: int = 3, map_name: str = "cross-
         sim += r.time
     return {"peds": peds, "mirror": mirror, "map": map_name, "drives": drives,
             "sim_seconds": sim, "wall_seconds": wall, "realtime_factor": sim / wall}
+
+
+def _rss_mb() -> float:
+    """This process's resident memory now (MB), from /proc (Linux)."""
+    with open("/proc/self/statm") as f:
+        return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE") / 1e6
+
+
+def bench_memory(drives: int, every: int = 100, map_names: tuple[str, ...] = ("cross-10", "t-12", "y-12")) -> dict:
+    """Resident memory of one process that drives ``drives`` NH-PORCA drives one after the
+    other, SUMO mirror on (a new SUMO each), sampled every ``every`` drives."""
+    from .sim.drive import DriveConfig, run_drive
+
+    samples = [(0, _rss_mb())]
+    for seed in range(drives):
+        run_drive(DriveConfig(map=map_names[seed % len(map_names)], seed=seed, max_time=30.0))
+        if (seed + 1) % every == 0 or seed + 1 == drives:
+            samples.append((seed + 1, _rss_mb()))
+    after_first = samples[1][1]
+    return {"drives": drives, "rss_mb": samples, "growth_mb_after_first_block": samples[-1][1] - after_first,
+            "maps": list(map_names)}
 
 
 def bench_planner(planner: str, scenarios: int, motion: str, seconds: float = 15.0, peds: int = 20,
@@ -304,11 +328,21 @@ def main(argv: list[str]) -> int:
     e.add_argument("--mirror", default="sumo", choices=("sumo", "none"), help="mirror the env into SUMO, or not")
     e.add_argument("--steps", type=int, default=600, help="env steps to time")
     e.add_argument("--json", action="store_true", help="print the result as one JSON line")
+    mm = sub.add_parser("memory", help="resident memory over many drives in one process (SUMO mirror on)")
+    mm.add_argument("--drives", type=int, default=1000, help="NH-PORCA drives of up to 30 s, one after the other")
+    mm.add_argument("--every", type=int, default=100, help="drives between memory samples")
+    mm.add_argument("--json", action="store_true", help="print the result as one JSON line")
     nt = sub.add_parser("nets", help="network cost: multiply-adds and ms per batch of 20 images, one thread")
     nt.add_argument("--arch", default="tiny", help="architecture name (letsdrive_plugin.nets.architectures.ARCHS)")
     nt.add_argument("--json", action="store_true", help="print the result as one JSON line")
     args = p.parse_args(argv)
-    if args.what == "nets":
+    if args.what == "memory":
+        if args.drives < 1 or args.every < 1:
+            p.error("--drives and --every must be >= 1")
+        out = bench_memory(args.drives, args.every)
+        text = (f"{args.drives} drives: RSS {out['rss_mb'][1][1]:.0f} MB after the first {args.every}, "
+                f"{out['rss_mb'][-1][1]:.0f} MB at the end")
+    elif args.what == "nets":
         from .nets.architectures import ARCHS
 
         if args.arch not in ARCHS:
