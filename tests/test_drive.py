@@ -86,3 +86,18 @@ def test_walkers_slow_down_to_reach_a_target_within_one_step():
     for dt in (0.05, 0.2):
         preferred_velocities(pos, targets, np.array([True, True]), 1.2, dt, pref)
         assert pref[0] == pytest.approx([min(1.2, 0.1 / dt), 0.0]) and pref[1] == pytest.approx([1.2, 0.0])
+
+
+def test_renders_show_a_belief_where_the_planner_has_one():
+    from letsdrive_plugin.planners import make_planner
+    from letsdrive_plugin.sim.render import drive_frames
+
+    pomdp = run_drive(replace(SHORT, max_time=3.0, record=True), make_planner("decoupled-pomdp", trials=5))
+    goals, probs = pomdp.frames[-1].believed
+    assert goals.shape == probs.shape == (30,) and np.all((probs > 0) & (probs <= 1))
+    assert np.all(goals < pomdp.scenario.n_intentions)
+    assert run_drive(replace(SHORT, max_time=1.0, record=True)).frames[-1].believed is None  # NH-PORCA has none
+    with_belief, without = drive_frames(pomdp, every=10**6)[-1], None
+    pomdp.frames[-1].believed = None
+    without = drive_frames(pomdp, every=10**6)[-1]
+    assert with_belief.shape == without.shape and np.any(with_belief != without)

@@ -64,6 +64,11 @@ class Planner(ABC):
         one (the history images' path channel)."""
         return None
 
+    def believed_intentions(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """Each observed pedestrian's most likely intention (goal index, or the stop index G)
+        and its probability ((N,), (N,)), for planners that keep a belief (renders show it)."""
+        return None
+
     def stats(self) -> dict:
         """Per-decision statistics of the last :meth:`act` (e.g. a search's tree size)."""
         return {}

@@ -98,6 +98,12 @@ class POMDPPlanner(Planner):
     def intended_path(self) -> np.ndarray | None:
         return None if self.intended.path is None else self.intended.remaining()
 
+    def believed_intentions(self) -> tuple[np.ndarray, np.ndarray] | None:
+        if self.belief.probs is None:
+            return None
+        marginal = self.belief.probs.sum(axis=2)  # over the modes
+        return marginal.argmax(axis=1), marginal.max(axis=1)
+
     def stats(self) -> dict:
         return dict(self._stats)
 

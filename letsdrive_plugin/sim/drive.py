@@ -67,13 +67,15 @@ class DriveConfig:
 @dataclass
 class Frame:
     """One recorded instant, for rendering: time, car (x, y, yaw, v), pedestrian positions and
-    intentions, and whether the car was in collision."""
+    intentions, whether the car was in collision, and — for planners with a belief — each
+    pedestrian's most likely intention and its probability at the last decision ((N,), (N,))."""
 
     t: float
     car: np.ndarray
     ped_pos: np.ndarray
     intention: np.ndarray
     colliding: bool
+    believed: tuple[np.ndarray, np.ndarray] | None = None
 
 
 @dataclass
@@ -156,6 +158,7 @@ def _loop(config: DriveConfig, world: World, planner: Planner, on_step) -> Drive
             near_counts.append(int(np.sum(np.hypot(*(crowd.pos - car.as_array()[:2]).T) < NEAR_RADIUS)))
             if config.log_decisions:
                 log.append(Decision(obs, command.steer, command.accel, planner.intended_path()))
+            believed = planner.believed_intentions() if config.record else None
         outcome = world.advance(command)
         step += 1
         if on_step is not None:
@@ -163,7 +166,8 @@ def _loop(config: DriveConfig, world: World, planner: Planner, on_step) -> Drive
         if log and outcome.new_collision and log[-1].crash_speed is None:
             log[-1].crash_speed = car.v
         if config.record:
-            frames.append(Frame(world.time, car.as_array(), crowd.pos.copy(), crowd.intention.copy(), outcome.contact.any))
+            frames.append(Frame(world.time, car.as_array(), crowd.pos.copy(), crowd.intention.copy(), outcome.contact.any,
+                                believed))
     t = round(world.time, 6)
     # The first decision also loads the planner's compiled code; it is not a planning time.
     ms = np.asarray(decision_ms[1:] or decision_ms)

@@ -29,7 +29,9 @@ def _goal_colours(n: int) -> np.ndarray:
 
 class TopDownView:
     """Draws the world from above: map, pedestrians coloured by hidden goal (grey = stop) with
-    a faint line to it, the car's footprint (red while colliding), its trail and its goal."""
+    a faint line to it, the car's footprint (red while colliding), its trail and its goal; with
+    a planner's belief, a ring round each pedestrian in the colour of the goal it believes most
+    likely, the wider the surer."""
 
     def __init__(self, scenario: Scenario, vehicle: VehicleParams = VehicleParams(), px_per_m: float = 10.0,
                  ped_radius: float = 0.25):
@@ -57,6 +59,12 @@ class TopDownView:
                 a, b = canvas.px(p), canvas.px(sc.ped_goals[it])
                 cv2.line(img, tuple(int(v) for v in a), tuple(int(v) for v in b), (215, 215, 215), 1, cv2.LINE_AA)
             canvas.circle(img, p, self.ped_radius, self.colours[it] if walking else STOPPED)
+        if frame.believed is not None:
+            goals, probs = frame.believed
+            for p, g, pr in zip(frame.ped_pos, goals, probs):
+                if np.all(np.isfinite(p)):
+                    colour = self.colours[g] if g < len(self.colours) else STOPPED
+                    canvas.circle(img, p, self.ped_radius + 0.15 + 0.6 * float(pr), colour, thickness=1)
         x, y, yaw, v = frame.car
         rot = np.array([[math.cos(yaw), -math.sin(yaw)], [math.sin(yaw), math.cos(yaw)]])
         canvas.poly(img, self.corners @ rot.T + (x, y), CAR_HIT if frame.colliding else CAR)
