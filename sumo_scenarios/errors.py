@@ -10,6 +10,8 @@ share them (dependencies point only toward ``sumo_scenarios``).
 """
 
 import argparse
+import os
+from pathlib import Path
 
 
 class LetsDriveError(Exception):
@@ -38,3 +40,17 @@ class ArgumentParser(argparse.ArgumentParser):
 
     def error(self, message: str):
         self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def check_writable(path: str | Path, suffixes: tuple[str, ...] = ()) -> Path:
+    """An output file ``path`` that can be written (in an existing, writable folder, with one
+    of ``suffixes`` if given), checked before any work is done; else a :class:`UserError`."""
+    path = Path(path)
+    if suffixes and path.suffix.lower() not in suffixes:
+        raise UserError(f"cannot write {path}: use a {' or '.join(suffixes)} file name")
+    folder = path.parent if str(path.parent) else Path(".")
+    if not folder.is_dir():
+        raise UserError(f"cannot write {path}: folder {folder} does not exist")
+    if not os.access(folder, os.W_OK) or (path.exists() and not os.access(path, os.W_OK)):
+        raise UserError(f"cannot write {path}: permission denied")
+    return path

@@ -3,13 +3,11 @@ optionally animated; a progress line on stderr while it drives, when stderr is a
 from __future__ import annotations
 
 import json
-import os
 import sys
 from dataclasses import replace
-from pathlib import Path
 
 from sumo_scenarios import UserError
-from sumo_scenarios.errors import ArgumentParser
+from sumo_scenarios.errors import ArgumentParser, check_writable
 
 from ..planners import PLANNERS
 
@@ -80,10 +78,7 @@ def main(argv: list[str]) -> int:
         if path is not None:
             if args.mirror == "none":
                 raise UserError(f"--fcd and --tripinfo are written by SUMO: they need --mirror sumo, not {args.mirror}")
-            folder = Path(path).resolve().parent
-            if not folder.is_dir() or not os.access(folder, os.W_OK):
-                raise UserError(f"cannot write {path}: folder {folder} does not exist or is not writable")
-            sumo_args += [option, str(Path(path).resolve())]
+            sumo_args += [option, str(check_writable(path).resolve())]
     if args.tripinfo:
         sumo_args += ["--tripinfo-output.write-unfinished", "true"]
     config = replace(config, sumo_args=tuple(sumo_args))

@@ -2,7 +2,6 @@
 from __future__ import annotations
 
 import math
-import os
 from pathlib import Path
 
 import cv2
@@ -10,6 +9,7 @@ import numpy as np
 from PIL import Image
 
 from sumo_scenarios import Scenario, UserError
+from sumo_scenarios.errors import check_writable
 from sumo_scenarios.render import Canvas, draw_map
 
 from ..physics.vehicle import VehicleParams
@@ -98,15 +98,7 @@ def drive_frames(result: DriveResult, vehicle: VehicleParams = VehicleParams(), 
 def check_animation_path(path: str | Path) -> Path:
     """The animation file ``path`` if it can be written (a .gif or .mp4 in an existing,
     writable folder); else a :class:`UserError` saying why, before any work is done."""
-    path = Path(path)
-    if path.suffix.lower() not in (".gif", ".mp4"):
-        raise UserError(f"cannot write {path}: use a .gif or .mp4 file name")
-    folder = path.parent if str(path.parent) else Path(".")
-    if not folder.is_dir():
-        raise UserError(f"cannot write {path}: folder {folder} does not exist")
-    if not os.access(folder, os.W_OK) or (path.exists() and not os.access(path, os.W_OK)):
-        raise UserError(f"cannot write {path}: permission denied")
-    return path
+    return check_writable(path, (".gif", ".mp4"))
 
 
 def _palette(frames: list[np.ndarray], colours: int = 128) -> Image.Image:
