@@ -4,7 +4,8 @@
 - success rate: fraction of drives that reached the goal within the time limit (120 s);
 - time-to-goal: mean over successful drives, s;
 - decelerations: braking onsets per drive (see ``letsdrive_plugin.sim.drive``);
-- decision time: mean and 95th percentile of the planner's per-decision wall time, ms.
+- decision time: mean and 95th percentile of the planner's per-decision wall time, ms;
+- trials per decision: the search planners' mean DESPOT trials per search (rows since 2026-12-16).
 
 Rates carry the binomial standard error sqrt(p (1 - p) / n); means carry s / sqrt(n).
 """
@@ -54,4 +55,5 @@ def summarize(rows: list[dict]) -> dict[str, Stat]:
         "decelerations": mean(r["decelerations"] for r in rows),
         "decision_ms": mean(r["decision_ms_mean"] for r in rows),
         "decision_ms_p95": mean(r["decision_ms_p95"] for r in rows),
+        "trials_per_decision": mean(r.get("trials_per_decision") for r in rows),
     }

@@ -13,8 +13,10 @@ from sumo_scenarios import UserError, map_sets
 from .metrics import summarize
 from .plots import plot_groups
 
-COLUMNS = ("collision_rate", "success_rate", "time_to_goal", "decelerations", "decision_ms", "decision_ms_p95")
-HEADERS = ("collision rate", "success rate", "time-to-goal (s)", "# decelerations", "decision ms", "decision ms p95")
+COLUMNS = ("collision_rate", "success_rate", "time_to_goal", "decelerations", "decision_ms", "decision_ms_p95",
+           "trials_per_decision")
+HEADERS = ("collision rate", "success rate", "time-to-goal (s)", "# decelerations", "decision ms", "decision ms p95",
+           "trials / decision")
 
 
 def map_set_of(name: str) -> str:
@@ -46,7 +48,7 @@ def write_summary(rows: list[dict], out_dir: Path) -> tuple[Path, Path]:
         for (where, planner, settings), group in _groups(rows, per_map).items():
             s = summarize(group)
             md.append("| " + " | ".join([where, planner, settings or "-", str(len(group))]
-                                        + [s[c].fmt(1 if c in ("time_to_goal", "decelerations") else 3) for c in COLUMNS]) + " |")
+                                        + [s[c].fmt(1 if c in ("time_to_goal", "decelerations", "trials_per_decision") else 3) for c in COLUMNS]) + " |")
             csv_rows.append({"level": "map" if per_map else "map_set", "where": where, "planner": planner,
                              "settings": settings, "drives": len(group),
                              **{f"{c}_{k}": getattr(s[c], k) for c in COLUMNS for k in ("mean", "se", "n")}})

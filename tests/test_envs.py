@@ -7,7 +7,7 @@ from gymnasium.utils.env_checker import check_env
 import letsdrive_plugin.envs  # noqa: F401  (registers the ids)
 from letsdrive_plugin.envs import ENVS
 from letsdrive_plugin.envs.crowd_env import CrowdDrivingEnv
-from letsdrive_plugin.planners import Command
+from letsdrive_plugin.planners import Command, Planner
 from letsdrive_plugin.sim.crowd import CrowdConfig
 from letsdrive_plugin.sim.drive import DriveConfig, run_drive
 from letsdrive_plugin.sim.world import World
@@ -100,19 +100,13 @@ def test_a_collision_is_paid_and_counted_once():
     assert (term, trunc, info["outcome"], info["collisions"]) == (True, False, "collision", 1)
 
 
-class _FullThrottle:
+class _FullThrottle(Planner):
     """A planner that drives straight on at full throttle, at the env's 0.3 s decisions."""
 
     name, decision_period = "full-throttle", 0.3
 
-    def reset(self, task):
-        self.accel = task.vehicle.max_accel
-
     def act(self, obs):
-        return Command(0.0, self.accel)
-
-    def intended_path(self):
-        return None
+        return Command(0.0, self.task.vehicle.max_accel)
 
 
 def test_env_and_drive_end_and_count_collisions_alike():

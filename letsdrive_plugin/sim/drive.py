@@ -109,6 +109,7 @@ class DriveResult:
     decisions: int
     decision_ms_mean: float
     decision_ms_p95: float
+    trials_per_decision: float | None  # search planners: mean trials of their searches
     path_length: float
     mean_peds_near: float
     start_arm: int
@@ -140,6 +141,7 @@ def _loop(config: DriveConfig, world: World, planner: Planner, on_step) -> Drive
     steps_per_decision = max(1, int(round(planner.decision_period / config.sim_dt)))
     car, crowd = world.car, world.crowd
     decision_ms: list[float] = []
+    trials: list[int | None] = []
     near_counts: list[int] = []
     braking = False
     decelerations = 0
@@ -152,6 +154,7 @@ def _loop(config: DriveConfig, world: World, planner: Planner, on_step) -> Drive
             t0 = time.perf_counter()
             command = planner.act(obs)
             decision_ms.append((time.perf_counter() - t0) * 1e3)
+            trials.append(planner.stats().get("trials"))
             brake = command.accel < 0 and car.v > 1e-3
             decelerations += int(brake and not braking)
             braking = brake
@@ -178,6 +181,7 @@ def _loop(config: DriveConfig, world: World, planner: Planner, on_step) -> Drive
         ped_collisions=ped_hits, building_collisions=building_hits, time=t,
         time_to_goal=t if outcome.status == "success" else None, decelerations=decelerations,
         decisions=len(ms), decision_ms_mean=float(ms.mean()), decision_ms_p95=float(np.percentile(ms, 95)),
+        trials_per_decision=float(np.mean(trials)) if trials and None not in trials else None,
         path_length=float(world.path_length), mean_peds_near=float(np.mean(near_counts)),
         start_arm=world.start_arm, goal_arm=world.goal_arm, frames=frames, log=log, scenario=world.scenario,
     )
