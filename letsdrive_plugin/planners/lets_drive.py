@@ -99,7 +99,7 @@ class LetsDrive(POMDPPlanner):
 
     def guidance(self, task: Task) -> NetGuidance:
         torch.set_num_threads(1)
-        layout = HistoryLayout(frame_dt=self.decision_period)
+        layout = HistoryLayout()  # the images the checkpoint was checked against
         self.history = History(layout.frames)
         self.nets = NetGuidance(self.net, HistoryRaster(task.scenario, layout, task.vehicle), self.params.n_peds,
                                 self.use_prior, self.use_value)
@@ -125,7 +125,7 @@ class LetsDriveImitation(Planner):
 
         super().reset(task)
         torch.set_num_threads(1)
-        self.layout = HistoryLayout(frame_dt=self.decision_period)
+        self.layout = HistoryLayout()  # the images the checkpoint was checked against
         self.raster = HistoryRaster(task.scenario, self.layout, task.vehicle)
         self.history = History(self.layout.frames)
         self.intended = IntendedPath(task.scenario, task.vehicle, task.goal)
