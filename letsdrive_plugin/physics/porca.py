@@ -244,6 +244,7 @@ def _pedestrian_velocity(i, pos, vel, pref, patience, n_peds, veh_pos, veh_vel, 
         patience[i] = 1.0
     else:
         patience[i] *= cfg[P_DECAY]
+    return range_sq  # the pedestrian's neighbour range (for vehicle_in_reach)
 
 
 @njit(cache=True)
@@ -264,10 +265,9 @@ def vehicle_free_velocities(pos, vel, pref, n_peds, obstacles, cfg, dt):
     out = np.empty((n_peds, 2))
     ranges = np.empty(n_peds)
     for i in range(n_peds):
-        _pedestrian_velocity(i, pos, vel, pref, patience, n_peds, none, none, np.empty(0), obstacles, cfg, dt,
-                             lines, scratch, nb, nb_d, result)
+        ranges[i] = _pedestrian_velocity(i, pos, vel, pref, patience, n_peds, none, none, np.empty(0), obstacles,
+                                         cfg, dt, lines, scratch, nb, nb_d, result)
         out[i, 0], out[i, 1] = result[0], result[1]
-        ranges[i] = _pedestrian_neighbours(i, pos, n_peds, cfg, nb, nb_d)[1]
     return out, ranges
 
 
