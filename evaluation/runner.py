@@ -10,7 +10,7 @@ import numpy as np
 
 from letsdrive_plugin.runs.executors import Executor
 from letsdrive_plugin.runs.jobs import EpisodeJob, run_jobs
-from letsdrive_plugin.runs.records import EpisodeStore, RunLock, check_settings
+from letsdrive_plugin.runs.records import EpisodeStore, RunLock, check_folder_settings
 from letsdrive_plugin.sim.drive import Frame
 
 from .report import write_summary
@@ -64,7 +64,7 @@ def run_evaluation(jobs: list[EpisodeJob], out_dir: Path, workers: int = 1, exec
     out_dir = Path(out_dir)
     with RunLock(out_dir, "letsdrive evaluate"):
         store = EpisodeStore(out_dir / "episodes.jsonl")
-        check_settings(out_dir / "run.json", run_settings(jobs), "an evaluation")
+        check_folder_settings(out_dir / "run.json", run_settings(jobs), "an evaluation")
         rows = run_jobs(jobs, run_episode, store, workers, executor, progress)
         write_summary(list(store.load().values()), out_dir)
     return rows

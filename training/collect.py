@@ -52,7 +52,7 @@ from letsdrive_plugin.features.raster import (
 from letsdrive_plugin.nets.heads import steer_bins
 from letsdrive_plugin.runs.executors import Executor
 from letsdrive_plugin.runs.jobs import EpisodeJob, run_jobs
-from letsdrive_plugin.runs.records import EpisodeStore, RunLock, check_settings
+from letsdrive_plugin.runs.records import EpisodeStore, RunLock, check_folder_settings
 
 FORMAT = "letsdrive-expert-v1"
 def returns(rewards: np.ndarray, gamma: float) -> np.ndarray:
@@ -156,7 +156,7 @@ def run_collection(jobs: list[EpisodeJob], out_dir: Path, samples: int = 20, gam
         raise ValueError("every collection job must have output_dir = out_dir")
     with RunLock(out_dir, "letsdrive collect"):
         store = EpisodeStore(out_dir / "episodes.jsonl")
-        check_settings(out_dir / "manifest.json", manifest(jobs, samples, gamma), "a dataset")
+        check_folder_settings(out_dir / "manifest.json", manifest(jobs, samples, gamma), "a dataset")
         worker = partial(collect_episode, samples=samples, gamma=gamma)
         return run_jobs(jobs, worker, store, workers, executor, progress)
 

@@ -62,7 +62,7 @@ class EpisodeStore:
             os.close(fd)
 
 
-def check_settings(path: Path, wanted: dict, what: str) -> None:
+def check_folder_settings(path: Path, wanted: dict, what: str) -> None:
     """A run folder holds one set of settings: write ``wanted`` to ``path`` on the first run,
     and refuse (naming the keys that differ) a later run with others; ``version`` may differ."""
     path = Path(path)
