@@ -40,6 +40,7 @@ def render_main(argv: list[str]) -> int:
     from letsdrive_plugin.sim.render import (
         animation_frames,
         check_animation_path,
+        every_for,
         write_animation,
     )
 
@@ -57,10 +58,8 @@ def render_main(argv: list[str]) -> int:
     if "trajectory" not in row:
         raise UserError("the drive was not saved; rerun the evaluation into a new folder with --trajectories")
     frames = load_trajectory(Path(row["trajectory"]))
-    dt = frames[1].t - frames[0].t if len(frames) > 1 else 0.1
-    step = max(1, int(round(1.0 / (args.fps * dt))))
     images = animation_frames(load_scenario(row["map"]), frames, row["goal_arm"],
-                              f"{row['map']} {row['planner']} seed {row['seed']}", every=step)
+                              f"{row['map']} {row['planner']} seed {row['seed']}", every=every_for(frames, args.fps))
     print(f"animation: {write_animation(images, args.out, fps=args.fps)}", file=sys.stderr)
     return 0
 

@@ -101,9 +101,8 @@ def main(argv: list[str]) -> int:
             bar.close()
     print(json.dumps({**result.row(), "planner_config": budget}))
     if args.render:
-        from .render import drive_frames, write_animation
+        from .render import drive_frames, every_for, write_animation
 
-        step = max(1, int(round(1.0 / (args.fps * config.sim_dt))))
-        frames = drive_frames(result, config.vehicle, every=step)
+        frames = drive_frames(result, config.vehicle, every=every_for(result.frames, args.fps))
         print(f"animation: {write_animation(frames, args.render, fps=args.fps)}", file=sys.stderr)
     return 0

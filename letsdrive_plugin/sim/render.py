@@ -88,6 +88,12 @@ def animation_frames(scenario: Scenario, frames: list[Frame], goal_arm: int, cap
     return out
 
 
+def every_for(frames: list[Frame], fps: float) -> int:
+    """Which recorded steps an animation at ``fps`` frames per second keeps: every k-th."""
+    dt = frames[1].t - frames[0].t if len(frames) > 1 else 0.1
+    return max(1, int(round(1.0 / (fps * dt))))
+
+
 def drive_frames(result: DriveResult, vehicle: VehicleParams = VehicleParams(), px_per_m: float = 10.0,
                  every: int = 2) -> list[np.ndarray]:
     """RGB images of a drive run with ``record=True``."""
