@@ -16,12 +16,43 @@ def main(argv: list[str]) -> int:
     p.add_argument("--planners", default="nh-porca", help="comma-separated planner names")
     p.add_argument("--out", required=True, help="output folder (episodes.jsonl, summary.md, summary.csv)")
     p.add_argument("--trajectories", action="store_true", help="also save every drive's frames to DIR/trajectories/*.npz")
+    p.add_argument("--study", default=None, metavar="SUMOCFG",
+                   help="evaluate in your own SUMO study (a .sumocfg, or an example: fokr, rilsa, grid) instead of our maps")
+    p.add_argument("--vehicles", default=None, help="with --study: comma-separated vehicle ids to drive, one drive each")
+    p.add_argument("--max-speed", type=float, default=1.5, help="with --study: the car's speed limit (m/s)")
+    p.add_argument("--size", type=float, default=40.0, help="with --study: side of the window the planner drives (m)")
     args = p.parse_args(argv)
     planners = [s.strip() for s in args.planners.split(",") if s.strip()]
+    if args.study is not None or args.vehicles is not None:
+        return _study_main(args, planners)
     jobs = batch_jobs(args, planners, str(Path(args.out) / "trajectories") if args.trajectories else None)
     from .runner import run_evaluation
 
     rows = run_evaluation(jobs, args.out, workers=args.workers, progress=not args.no_progress)
+    print(f"{len(rows)}/{len(jobs)} drives in {args.out}/episodes.jsonl; table in {args.out}/summary.md", file=sys.stderr)
+    return 0 if len(rows) == len(jobs) else 1
+
+
+def _study_main(args, planners: list[str]) -> int:
+    from letsdrive_plugin.planners import make_planner
+    from letsdrive_plugin.runs.options import trial_budgets
+    from sumo_scenarios import UserError
+
+    from .study import StudyJob, run_study_evaluation
+
+    if args.study is None or not args.vehicles:
+        raise UserError("--study and --vehicles go together: the study's .sumocfg and the vehicle ids to drive")
+    from letsdrive_plugin.studies.attach import resolve_study
+
+    args.study = str(resolve_study(args.study))
+    for name in planners:
+        make_planner(name)  # an unknown planner is refused before any drive
+    budgets = trial_budgets(args.trials, planners)
+    vehicles = [v.strip() for v in args.vehicles.split(",") if v.strip()]
+    jobs = [StudyJob(str(Path(args.study).resolve()), v, p, args.seed, args.max_speed, args.size,
+                     tuple(sorted(budgets.get(p, {}).items())))
+            for p in planners for v in vehicles]
+    rows = run_study_evaluation(jobs, Path(args.out), args.workers, not args.no_progress)
     print(f"{len(rows)}/{len(jobs)} drives in {args.out}/episodes.jsonl; table in {args.out}/summary.md", file=sys.stderr)
     return 0 if len(rows) == len(jobs) else 1
 

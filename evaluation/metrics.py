@@ -56,4 +56,8 @@ def summarize(rows: list[dict]) -> dict[str, Stat]:
         "decision_ms": mean(r["decision_ms_mean"] for r in rows),
         "decision_ms_p95": mean(r["decision_ms_p95"] for r in rows),
         "trials_per_decision": mean(r.get("trials_per_decision") for r in rows),
+        # SUMO studies (letsdrive evaluate --study) only:
+        "vehicle_collision_rate": rate(r.get("vehicle_collisions", 0) > 0 for r in rows),
+        "red_light_violations": mean(r.get("red_light_violations") for r in rows),
+        "arrived_rate": rate(bool(r.get("arrived")) for r in rows),
     }

@@ -17,6 +17,10 @@ COLUMNS = ("collision_rate", "success_rate", "time_to_goal", "decelerations", "d
            "trials_per_decision")
 HEADERS = ("collision rate", "success rate", "time-to-goal (s)", "# decelerations", "decision ms", "decision ms p95",
            "trials / decision")
+# A SUMO study's drives also count collisions with its vehicles, red lights run and arrivals.
+STUDY_COLUMNS = (*COLUMNS, "vehicle_collision_rate", "red_light_violations", "arrived_rate")
+STUDY_HEADERS = (*HEADERS, "vehicle collision rate", "red lights run", "arrived")
+ONE_DECIMAL = ("time_to_goal", "decelerations", "trials_per_decision", "red_light_violations")
 
 
 def map_set_of(name: str) -> str:
@@ -34,7 +38,8 @@ def _groups(rows: list[dict], per_map: bool) -> dict[tuple, list[dict]]:
     return dict(sorted(groups.items()))
 
 
-def write_summary(rows: list[dict], out_dir: Path) -> tuple[Path, Path]:
+def write_summary(rows: list[dict], out_dir: Path, columns: tuple[str, ...] = COLUMNS,
+                  headers: tuple[str, ...] = HEADERS) -> tuple[Path, Path]:
     """Write ``summary.md`` (two markdown tables), ``summary.csv`` (one line per group) and
     the plots ``summary.png`` and ``summary-maps.png``."""
     out_dir = Path(out_dir)
@@ -43,15 +48,15 @@ def write_summary(rows: list[dict], out_dir: Path) -> tuple[Path, Path]:
           "decelerations are braking onsets per drive; decision times are per planner decision.", ""]
     csv_rows = []
     for title, per_map in (("Per map set", False), ("Per map", True)):
-        md += [f"## {title}", "", "| " + " | ".join(("map set" if not per_map else "map", "planner", "settings", "drives", *HEADERS)) + " |",
-               "|" + "---|" * (4 + len(HEADERS))]
+        md += [f"## {title}", "", "| " + " | ".join(("map set" if not per_map else "map", "planner", "settings", "drives", *headers)) + " |",
+               "|" + "---|" * (4 + len(headers))]
         for (where, planner, settings), group in _groups(rows, per_map).items():
             s = summarize(group)
             md.append("| " + " | ".join([where, planner, settings or "-", str(len(group))]
-                                        + [s[c].fmt(1 if c in ("time_to_goal", "decelerations", "trials_per_decision") else 3) for c in COLUMNS]) + " |")
+                                        + [s[c].fmt(1 if c in ONE_DECIMAL else 3) for c in columns]) + " |")
             csv_rows.append({"level": "map" if per_map else "map_set", "where": where, "planner": planner,
                              "settings": settings, "drives": len(group),
-                             **{f"{c}_{k}": getattr(s[c], k) for c in COLUMNS for k in ("mean", "se", "n")}})
+                             **{f"{c}_{k}": getattr(s[c], k) for c in columns for k in ("mean", "se", "n")}})
         md.append("")
     md_path, csv_path = out_dir / "summary.md", out_dir / "summary.csv"
     md_path.write_text("\n".join(md + ["![per map set](summary.png)", "", "![per map](summary-maps.png)", ""]))

@@ -10,6 +10,7 @@ from importlib import import_module
 COMMANDS = {
     "maps": ("sumo_scenarios.cli", "list the map sets or render a map"),
     "drive": ("letsdrive_plugin.sim.cli", "run one seeded drive, optionally rendered to a GIF/MP4"),
+    "attach": ("letsdrive_plugin.studies.cli", "drive one vehicle of your own SUMO study with a planner"),
     "evaluate": ("evaluation.cli", "batch-evaluate planners over map sets (resumable)"),
     "render": ("evaluation.cli:render_main", "animate an evaluated drive from its saved trajectory"),
     "report": ("evaluation.cli:report_main", "one markdown report comparing evaluation folders and the paper"),

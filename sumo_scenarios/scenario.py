@@ -33,6 +33,11 @@ GOAL_EDGE_INSET = 0.5  # m between a pedestrian goal and the road's edge
 class Scenario:
     """A map with all static data a drive needs. Coordinates in metres, map centred at 0.
 
+    name: the map's name.  half: m from the centre to the square's edge.  net_file: the SUMO
+    network it comes from.  spec: the :class:`MapSpec` of a generated map (None for a window
+    cut from a user's network, :mod:`sumo_scenarios.window`).  origin: (2,) the network
+    coordinates of the map's centre (a point p of the map is ``p + origin`` in the network).
+
     road: drivable and walkable surface (union of SUMO lanes and the junction polygon).
     buildings: the rest of the square, as polygons (counter-clockwise exteriors).
     ped_goals: (G, 2) pedestrian destinations, both sides of every arm's end; the "stop"
@@ -48,8 +53,9 @@ class Scenario:
     :attr:`roadmap` and :attr:`obstacles` (:mod:`sumo_scenarios.geometry`).
     """
 
-    spec: MapSpec
-    folder: Path
+    name: str
+    half: float
+    net_file: Path
     road: shapely.Geometry
     buildings: tuple[Polygon, ...]
     ped_goals: np.ndarray
@@ -58,10 +64,8 @@ class Scenario:
     clearance: np.ndarray
     waypoints: np.ndarray
     waypoint_dist: np.ndarray
-
-    @property
-    def name(self) -> str:
-        return self.spec.name
+    spec: MapSpec | None = None
+    origin: tuple[float, float] = (0.0, 0.0)
 
     @cached_property
     def grid(self) -> ClearanceGrid:
@@ -76,16 +80,11 @@ class Scenario:
         return polygon_obstacles(self.buildings)
 
     @property
-    def net_file(self) -> Path:
-        return self.folder / f"{self.spec.name}.net.xml"
-
-    @property
     def sumocfg(self) -> Path:
-        return self.folder / f"{self.spec.name}.sumocfg"
-
-    @property
-    def half(self) -> float:
-        return self.spec.half
+        """The generated map's SUMO configuration (network, no demand)."""
+        if self.spec is None:
+            raise NetworkError(f"{self.name} is a window of a user's network: it has no generated .sumocfg")
+        return self.net_file.with_name(f"{self.name}.sumocfg")
 
     @property
     def n_intentions(self) -> int:
@@ -146,18 +145,22 @@ def road_surface(net_file: Path, spec: MapSpec) -> shapely.Geometry:
     return road.intersection(box(-h, -h, h, h))
 
 
-def _buildings(road: shapely.Geometry, h: float) -> tuple[Polygon, ...]:
+def buildings_of(road: shapely.Geometry, h: float, tolerance: float = 0.05) -> tuple[Polygon, ...]:
+    """The square of half-size ``h`` minus ``road``, as counter-clockwise polygons simplified to
+    ``tolerance`` m (slivers under 0.5 m^2 dropped)."""
     rest = box(-h, -h, h, h).difference(road)
     polys = [rest] if rest.geom_type == "Polygon" else list(getattr(rest, "geoms", []))
     out = []
     for p in polys:
         if p.geom_type != "Polygon" or p.area < 0.5:
             continue
-        out.append(shapely.geometry.polygon.orient(p.simplify(0.05), 1.0))
+        out.append(shapely.geometry.polygon.orient(p.simplify(tolerance), 1.0))
     return tuple(out)
 
 
-def _clearance(road: shapely.Geometry, h: float) -> np.ndarray:
+def clearance_of(road: shapely.Geometry, h: float) -> np.ndarray:
+    """(H, W) float32 m from each cell of the square to the nearest point off ``road``; the
+    square's open edge does not count as a wall."""
     n = int(round(2 * h / RASTER_RES))
     mask = np.zeros((n, n), np.uint8)
 
@@ -186,11 +189,12 @@ def _arm_point(line: list[tuple[float, float]], inset: float, lateral: float, in
     return px + lateral * math.sin(yaw), py - lateral * math.cos(yaw), yaw
 
 
-def _roadmap(spec: MapSpec, clearance: np.ndarray, targets: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Visibility graph over the junction centre, via points and ``targets`` (goals last)."""
-    pts = np.asarray([spec.center, *[p for a in spec.arms for p in a.via], *map(tuple, targets)], np.float64)
+def roadmap_over(points: np.ndarray, clearance: np.ndarray, half: float) -> tuple[np.ndarray, np.ndarray]:
+    """Visibility graph over ``points`` (M, 2) on the clearance field: (points, (M, M) shortest
+    road distances, inf between points no path joins)."""
+    pts = np.asarray(points, np.float64)
     m = len(pts)
-    grid = ClearanceGrid(clearance, float(spec.half), RASTER_RES)
+    grid = ClearanceGrid(clearance, float(half), RASTER_RES)
     dist = np.full((m, m), np.inf)
     for i in range(m):
         dist[i, i] = 0.0
@@ -220,19 +224,23 @@ def load_scenario(name_or_path: str | MapSpec) -> Scenario:
         goals += [ray_to_boundary(x0 - uy * side, y0 + ux * side, ux, uy, h) for side in (off, -off)]
         starts.append(_arm_point(line, EGO_INSET, arm.width / 4, inward=True))
         ego_goals.append(_arm_point(line, EGO_INSET, arm.width / 4, inward=False)[:2])
-    clearance = _clearance(road, h)
+    clearance = clearance_of(road, h)
     goals_arr = np.clip(np.asarray(goals, np.float64), -h + 1e-3, h - 1e-3)
     ego_goals_arr = np.asarray(ego_goals, np.float64)
-    waypoints, wdist = _roadmap(spec, clearance, np.vstack([goals_arr, ego_goals_arr]))
+    # Nodes: the junction centre, the arms' via points, then the targets (goals last).
+    nodes = [spec.center, *[p for a in spec.arms for p in a.via], *goals_arr, *ego_goals_arr]
+    waypoints, wdist = roadmap_over(np.asarray(nodes, np.float64), clearance, h)
     return Scenario(
-        spec=spec,
-        folder=folder,
+        name=spec.name,
+        half=spec.half,
+        net_file=folder / f"{spec.name}.net.xml",
         road=road,
-        buildings=_buildings(road, h),
+        buildings=buildings_of(road, h),
         ped_goals=goals_arr,
         ego_starts=np.asarray(starts, np.float64),
         ego_goals=ego_goals_arr,
         clearance=clearance,
         waypoints=waypoints,
         waypoint_dist=wdist,
+        spec=spec,
     )

@@ -14,7 +14,7 @@ FLOORS = [
     ("letsdrive_plugin.nets",),
     ("letsdrive_plugin.planners",),
     ("letsdrive_plugin.sim",),
-    ("letsdrive_plugin.envs",),
+    ("letsdrive_plugin.envs", "letsdrive_plugin.studies"),
     ("letsdrive_plugin.runs",),
     ("letsdrive_plugin.cli", "letsdrive_plugin.bench"),
     ("training", "evaluation"),

@@ -24,7 +24,7 @@ def _row(planner: str, map_name: str, seed: int) -> dict:
     ("nh-porca", "cross-08", 0),  # a collision, then a timeout
     ("nh-porca", "cross-12", 14),  # a collision, then the goal
     ("decoupled-pomdp", "cross-16", 52),
-    ("joint-pomdp", "cross-16", 52),
+    ("joint-pomdp", "cross-16", 4),
 ])
 def test_committed_row_replays(planner, map_name, seed):
     row = _row(planner, map_name, seed)

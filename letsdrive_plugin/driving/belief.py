@@ -90,23 +90,48 @@ class CrowdBelief:
     def _reset(self, idx) -> None:
         self.probs[idx] = 1.0 / (2 * self.n_int)
 
-    def update(self, time: float, car: np.ndarray, ped_pos: np.ndarray, ped_vel: np.ndarray) -> None:
-        """Fold in the pedestrians' positions (N, 2) at ``time``; ``car`` is (x, y, yaw, v)."""
+    def _follow(self, ids: np.ndarray, ped_pos: np.ndarray, ped_vel: np.ndarray) -> np.ndarray:
+        """Re-order the belief to this observation's pedestrian ``ids``: those seen before keep
+        theirs, newcomers start uniform and are not updated until seen twice (returned mask)."""
+        if np.array_equal(ids, self.ids):
+            return np.zeros(len(ids), bool)
+        where = {k: i for i, k in enumerate(self.ids.tolist())}
+        old = np.array([where.get(k, -1) for k in ids.tolist()], np.int64)
+        fresh = old < 0
+        t0, car0, pos0, vel0 = self.prev
+        probs = np.full((len(ids), self.n_int, 2), 1.0 / (2 * self.n_int))
+        speed = np.full(len(ids), self.porca.pref_speed)
+        prev_pos, prev_vel = ped_pos.copy(), ped_vel.copy()
+        kept = np.flatnonzero(~fresh)
+        probs[kept], speed[kept] = self.probs[old[kept]], self.speed[old[kept]]
+        prev_pos[kept], prev_vel[kept] = pos0[old[kept]], vel0[old[kept]]
+        self.ids, self.probs, self.speed, self.prev = ids, probs, speed, (t0, car0, prev_pos, prev_vel)
+        return fresh
+
+    def update(self, time: float, car: np.ndarray, ped_pos: np.ndarray, ped_vel: np.ndarray,
+               ids: np.ndarray | None = None) -> None:
+        """Fold in the pedestrians' positions (N, 2) at ``time``; ``car`` is (x, y, yaw, v).
+        ``ids`` (N,) name the pedestrians (default: their order), so that pedestrians who enter
+        or leave the view do not disturb anyone else's belief."""
         p = self.params
-        if self.probs is None or len(self.probs) != len(ped_pos):
+        ids = np.arange(len(ped_pos)) if ids is None else np.asarray(ids)
+        if self.probs is None:
+            self.ids = ids
             self.probs = np.full((len(ped_pos), self.n_int, 2), 1.0 / (2 * self.n_int))
             self.speed = np.full(len(ped_pos), self.porca.pref_speed)
             self.prev = (time, car.copy(), ped_pos.copy(), ped_vel.copy())
             return
+        if time - self.prev[0] <= 0:
+            return
+        fresh = self._follow(ids, ped_pos, ped_vel)
         t0, car0, pos0, vel0 = self.prev
         dt = time - t0
-        if dt <= 0:
-            return
         disp = ped_pos - pos0
         moved = np.hypot(disp[:, 0], disp[:, 1])
         jumped = moved > p.respawn_jump
         self._reset(jumped)
         self.speed = np.where(jumped, self.porca.pref_speed, (1 - p.speed_gain) * self.speed + p.speed_gain * moved / dt)
+        jumped |= fresh
         near = np.flatnonzero(~jumped & (np.hypot(*(pos0 - car0[:2]).T) < p.range))
         dirs = self.directions(pos0[near])
         disc_pos, disc_vel, disc_r = car_discs(*car0, *self.vehicle.discs())
@@ -127,20 +152,36 @@ class CrowdBelief:
             self.probs[i] = post / post.sum()
         self.prev = (time, car.copy(), ped_pos.copy(), ped_vel.copy())
 
-    def sample(self, car_row: np.ndarray, k: int, n_slots: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    def sample(self, car_row: np.ndarray, k: int, n_slots: int, rng: np.random.Generator,
+               others: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """K scenarios (k, 5 + 5 n_slots) around the car row (x, y, yaw, v, path index): the
-        ``n_slots`` nearest pedestrians with intentions and modes drawn from the belief; and
-        their walking directions (n_slots, G, 2)."""
+        ``n_slots`` nearest agents, pedestrians with intentions and modes drawn from the belief;
+        and their walking directions (n_slots, G, 2).  ``others`` (M, 4): x, y, vx, vy (m, m/s)
+        of agents nobody tracks (other vehicles' outline points, stop lines), which compete for
+        the slots by distance and move on at constant velocity (distracted, any goal) or stand
+        (the stop intention) in every scenario."""
         _, _, pos, _ = self.prev
-        dist = np.hypot(*(pos - car_row[:2]).T)
+        others = np.zeros((0, 4)) if others is None else np.asarray(others, float).reshape(-1, 4)
+        everyone = np.vstack([pos, others[:, :2]])
+        dist = np.hypot(*(everyone - car_row[:2]).T)
         order = [i for i in np.argsort(dist, kind="stable") if dist[i] < self.params.range][:n_slots]
         states = empty_states(k, n_slots)
         states[:, :CAR_COLS] = car_row
         dirs = np.zeros((n_slots, len(self.goal_nodes), 2))
-        if order:
-            dirs[:len(order)] = self.directions(pos[order])
+        peds = [(j, i) for j, i in enumerate(order) if i < len(pos)]
+        if peds:
+            dirs[[j for j, _ in peds]] = self.directions(pos[[i for _, i in peds]])
         for j, i in enumerate(order):
             b = ped_base(j)
+            if i >= len(pos):  # an untracked agent
+                x, y, vx, vy = others[i - len(pos)]
+                speed = math.hypot(vx, vy)
+                states[:, b + PED_X], states[:, b + PED_Y], states[:, b + PED_SPEED] = x, y, speed
+                states[:, b + PED_INTENTION] = 0 if speed > 0.1 else self.n_int - 1
+                states[:, b + PED_MODE] = DISTRACTED
+                if speed > 0.1:
+                    dirs[j] = (vx / speed, vy / speed)
+                continue
             flat = self.probs[i].ravel()
             draws = rng.choice(len(flat), size=k, p=flat / flat.sum())
             states[:, b + PED_X], states[:, b + PED_Y] = pos[i]

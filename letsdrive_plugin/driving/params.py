@@ -23,8 +23,10 @@ class ModelParams:
     acceleration is not applied (authors 0.05).  heading_noise: rad, in-tree walking noise.
     lookahead: m, pure pursuit along the path.  goal_tolerance: m.  pos_res / vel_res:
     observation grid.  front / rear / half_width: the search's collision box about the rear
-    axle: the car's 3.6 / 0.8 / 0.95 m plus margins of 0.4 m ahead and 0.1-0.25 m elsewhere (the
-    authors' RSS search used 0.1 m).  in_front_deg / stop_dist / slow_dist: the smart rollout
+    axle: the car's 3.6 / 0.8 / 0.95 m plus margins of 0.4 m ahead and 0.1 m elsewhere (the
+    authors' RSS margin; with 0.25 m at the sides, pedestrians walking beside the car booked
+    crashes the real footprint does not have, and the expert stood still among them: 100 paired
+    training drives took 8.8 +- 1.6 s longer at equal safety, ``results/README.md``).  in_front_deg / stop_dist / slow_dist: the smart rollout
     policy; it brakes when the gap ahead of the bumper is below the braking distance plus
     ``stop_dist`` and holds 0.5-1.0 m/s within ``slow_dist`` more (the authors' fixed 3.5 / 5 m
     froze the car in our crowds).  motion_model: "porca" (default: on 4 drives 4 successes against 2 for "goal",
@@ -40,7 +42,7 @@ class ModelParams:
     vel_res: float = 0.3
     front: float = 4.0
     rear: float = 0.9
-    half_width: float = 1.2
+    half_width: float = 1.05
     in_front_deg: float = 70.0
     stop_dist: float = 0.5
     slow_dist: float = 2.0

@@ -37,4 +37,19 @@ def make_planner(name: str, **config) -> Planner:
         raise UserError(f"bad configuration for planner {name}: {exc}") from None
 
 
-__all__ = ["Command", "NET_PLANNERS", "Observation", "PLANNERS", "Planner", "SEARCH_PLANNERS", "Task", "make_planner"]
+def planner_options(name: str, trials: int | None = None, time: float | None = None,
+                    checkpoint: str | None = None) -> dict:
+    """The options of planner ``name`` for a trial budget, a CPU-time budget (s per decision)
+    and a networks' checkpoint, refusing those the planner does not take."""
+    options = {k: v for k, v in (("trials", trials), ("time", time)) if v is not None}
+    if options and name not in SEARCH_PLANNERS:
+        raise UserError(f"--trials/--budget apply to the search planners ({', '.join(SEARCH_PLANNERS)}), not {name}")
+    if checkpoint is not None:
+        if name not in NET_PLANNERS:
+            raise UserError(f"--checkpoint applies to the planners with networks ({', '.join(NET_PLANNERS)}), not {name}")
+        options["checkpoint"] = checkpoint
+    return options
+
+
+__all__ = ["Command", "NET_PLANNERS", "Observation", "PLANNERS", "Planner", "SEARCH_PLANNERS", "Task", "make_planner",
+           "planner_options"]

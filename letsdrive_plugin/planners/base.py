@@ -24,25 +24,33 @@ class Command:
 class Observation:
     """What a planner sees at a decision: time (s), the car (rear-axle x, y in m, yaw in rad,
     speed in m/s), pedestrian positions and velocities (N, 2) — but not their intentions —
-    and the car's goal point (2,)."""
+    and the car's goal point (2,).  ``ped_ids`` (N,) name the pedestrians when the crowd
+    changes between decisions (default: the same N in the same order).  ``others`` (M, 4):
+    x, y, vx, vy of agents seen but not tracked (other vehicles' outline points, a red
+    light's stop line), which the planners avoid like pedestrians who never yield."""
 
     time: float
     car: np.ndarray
     ped_pos: np.ndarray
     ped_vel: np.ndarray
     goal: np.ndarray
+    ped_ids: np.ndarray | None = None
+    others: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
 class Task:
     """The static part of a drive, given to :meth:`Planner.reset`: the map, the car's
-    parameters, its goal (2,) and that goal's roadmap node, and a seed for any randomness."""
+    parameters, its goal (2,) and that goal's roadmap node, and a seed for any randomness.
+    ``path`` (P, 3): x, y, yaw of a reference path to follow (a SUMO route's lanes) instead of
+    one the planner searches for itself."""
 
     scenario: Scenario
     vehicle: VehicleParams
     goal: np.ndarray
     goal_node: int
     seed: int
+    path: np.ndarray | None = None
 
 
 class Planner(ABC):

@@ -128,7 +128,7 @@ class LetsDriveImitation(Planner):
         self.layout = HistoryLayout()  # the images the checkpoint was checked against
         self.raster = HistoryRaster(task.scenario, self.layout, task.vehicle)
         self.history = History(self.layout.frames)
-        self.intended = IntendedPath(task.scenario, task.vehicle, task.goal)
+        self.intended = IntendedPath(task.scenario, task.vehicle, task.goal, reference=task.path)
 
     def act(self, obs: Observation) -> Command:
         self.history.push(obs.car, obs.ped_pos)

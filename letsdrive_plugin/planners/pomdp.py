@@ -66,7 +66,7 @@ class POMDPPlanner(Planner):
         self.solver = Despot(self.model, c.search, self.guidance(task))
         self.belief = CrowdBelief(task.scenario, self.porca, task.vehicle, self.belief_params)
         self.rng = np.random.default_rng(task.seed)
-        self.intended = IntendedPath(task.scenario, task.vehicle, task.goal, c.replan_offset)
+        self.intended = IntendedPath(task.scenario, task.vehicle, task.goal, c.replan_offset, task.path)
 
     def guidance(self, task: Task) -> Guidance | None:
         """What guides the search (none: plain DESPOT)."""
@@ -74,7 +74,7 @@ class POMDPPlanner(Planner):
 
     def observe(self, obs: Observation, path: np.ndarray) -> None:
         """What a decision learns before its search: the belief over the pedestrians."""
-        self.belief.update(obs.time, obs.car, obs.ped_pos, obs.ped_vel)
+        self.belief.update(obs.time, obs.car, obs.ped_pos, obs.ped_vel, obs.ped_ids)
 
     def act(self, obs: Observation) -> Command:
         car = obs.car
@@ -82,7 +82,7 @@ class POMDPPlanner(Planner):
         path = self.intended.path
         self.observe(obs, path)
         row = np.array([car[0], car[1], car[2], car[3], idx], float)
-        states, dirs = self.belief.sample(row, self.config.search.scenarios, self.params.n_peds, self.rng)
+        states, dirs = self.belief.sample(row, self.config.search.scenarios, self.params.n_peds, self.rng, obs.others)
         self.model.set_context(path, self.task.goal, dirs)
         result = self.solver.search(states, self.rng)
         s = result.stats

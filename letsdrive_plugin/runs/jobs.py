@@ -47,6 +47,9 @@ class EpisodeJob:
     def key(self) -> tuple:
         return episode_key({"map": self.spec.name, "planner": self.planner, "seed": self.seed, "settings": self.settings})
 
+    def describe(self) -> str:
+        return f"map={self.spec.name} planner={self.planner} seed={self.seed}"
+
     def run(self, **drive):
         """Drive it (``drive``: further :class:`DriveConfig` fields); returns the DriveResult."""
         from ..planners import make_planner
@@ -74,10 +77,10 @@ def make_jobs(maps: list[MapSpec], planners: list[str], episodes: int, base_seed
             for p in planners for i in range(episodes)]
 
 
-def run_jobs(jobs: list[EpisodeJob], worker: Callable[[EpisodeJob], dict], store: EpisodeStore, workers: int = 1,
+def run_jobs(jobs: list, worker: Callable[[EpisodeJob], dict], store: EpisodeStore, workers: int = 1,
              executor: Executor | None = None, progress: bool = True, unit: str = "drive") -> list[dict]:
-    """Run the jobs whose keys are not yet in ``store`` with ``worker`` (a picklable
-    module-level function), appending each row as it finishes.  Returns the rows of ``jobs``
+    """Run the jobs (anything with ``key()`` and ``describe()``, e.g. :class:`EpisodeJob`) whose
+    keys are not yet in ``store`` with ``worker`` (a picklable module-level function), appending each row as it finishes.  Returns the rows of ``jobs``
     that are in the store (old and new); failures are reported on stderr."""
     done = store.load()
     todo = [j for j in jobs if j.key() not in done]
@@ -93,5 +96,5 @@ def run_jobs(jobs: list[EpisodeJob], worker: Callable[[EpisodeJob], dict], store
                 done[job.key()] = result
             bar.update()
     for job, exc in failures:
-        print(f"{unit} failed: map={job.spec.name} planner={job.planner} seed={job.seed}: {exc!r}", file=sys.stderr)
+        print(f"{unit} failed: {job.describe()}: {exc!r}", file=sys.stderr)
     return [done[j.key()] for j in jobs if j.key() in done]

@@ -82,16 +82,9 @@ def main(argv: list[str]) -> int:
     if args.tripinfo:
         sumo_args += ["--tripinfo-output.write-unfinished", "true"]
     config = replace(config, sumo_args=tuple(sumo_args))
-    from ..planners import NET_PLANNERS, SEARCH_PLANNERS, make_planner
+    from ..planners import make_planner, planner_options
 
-    budget = {k: v for k, v in (("trials", args.trials), ("time", args.budget)) if v is not None}
-    if budget and args.planner not in SEARCH_PLANNERS:
-        raise UserError(f"--trials/--budget apply to the search planners ({', '.join(SEARCH_PLANNERS)}), not {args.planner}")
-    if args.checkpoint is not None:
-        if args.planner not in NET_PLANNERS:
-            raise UserError(f"--checkpoint applies to the planners with networks ({', '.join(NET_PLANNERS)}), "
-                            f"not {args.planner}")
-        budget["checkpoint"] = args.checkpoint
+    budget = planner_options(args.planner, args.trials, args.budget, args.checkpoint)
     planner = make_planner(args.planner, **budget)
     bar, on_step = _progress(config.max_time, not args.no_progress and sys.stderr.isatty())
     try:

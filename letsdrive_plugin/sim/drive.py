@@ -122,6 +122,40 @@ class DriveResult:
         return {f.name: getattr(self, f.name) for f in fields(self) if f.name not in ("frames", "log", "scenario")}
 
 
+class DecisionStats:
+    """A drive's per-decision bookkeeping: planning times, search trials, braking onsets and
+    the pedestrians near the car.  :meth:`summary` gives the row's fields."""
+
+    def __init__(self):
+        self.ms: list[float] = []
+        self.trials: list[int | None] = []
+        self.near: list[int] = []
+        self.braking = False
+        self.decelerations = 0
+
+    def add(self, ms: float, trials: int | None, accel: float, speed: float, peds_near: int) -> None:
+        """One decision: its time (ms), its search's trials, the commanded acceleration (m/s^2)
+        at the car's speed (m/s), and the pedestrians within ``NEAR_RADIUS``."""
+        self.ms.append(ms)
+        self.trials.append(trials)
+        brake = accel < 0 and speed > 1e-3
+        self.decelerations += int(brake and not self.braking)
+        self.braking = brake
+        self.near.append(peds_near)
+
+    def summary(self) -> dict:
+        # The first decision also loads the planner's compiled code; it is not a planning time.
+        ms = np.asarray(self.ms[1:] or self.ms or [0.0])
+        return {"decelerations": self.decelerations, "decisions": len(ms), "decision_ms_mean": float(ms.mean()),
+                "decision_ms_p95": float(np.percentile(ms, 95)),
+                "trials_per_decision": float(np.mean(self.trials)) if self.trials and None not in self.trials else None,
+                "mean_peds_near": float(np.mean(self.near)) if self.near else 0.0}
+
+
+def peds_near(ped_pos: np.ndarray, car: np.ndarray) -> int:
+    return int(np.sum(np.hypot(*(ped_pos - car[:2]).T) < NEAR_RADIUS))
+
+
 def run_drive(config: DriveConfig, planner: Planner | None = None,
               on_step: Callable[[World, StepOutcome], None] | None = None) -> DriveResult:
     """Run one drive.  ``planner`` overrides ``config.planner`` (its name is still recorded);
@@ -140,11 +174,7 @@ def run_drive(config: DriveConfig, planner: Planner | None = None,
 def _loop(config: DriveConfig, world: World, planner: Planner, on_step) -> DriveResult:
     steps_per_decision = max(1, int(round(planner.decision_period / config.sim_dt)))
     car, crowd = world.car, world.crowd
-    decision_ms: list[float] = []
-    trials: list[int | None] = []
-    near_counts: list[int] = []
-    braking = False
-    decelerations = 0
+    stats = DecisionStats()
     frames: list[Frame] = []
     log: list[Decision] = []
     step, outcome = 0, None
@@ -153,12 +183,8 @@ def _loop(config: DriveConfig, world: World, planner: Planner, on_step) -> Drive
             obs = world.observation()
             t0 = time.perf_counter()
             command = planner.act(obs)
-            decision_ms.append((time.perf_counter() - t0) * 1e3)
-            trials.append(planner.stats().get("trials"))
-            brake = command.accel < 0 and car.v > 1e-3
-            decelerations += int(brake and not braking)
-            braking = brake
-            near_counts.append(int(np.sum(np.hypot(*(crowd.pos - car.as_array()[:2]).T) < NEAR_RADIUS)))
+            stats.add((time.perf_counter() - t0) * 1e3, planner.stats().get("trials"), command.accel, car.v,
+                      peds_near(crowd.pos, car.as_array()))
             if config.log_decisions:
                 log.append(Decision(obs, command.steer, command.accel, planner.intended_path()))
             believed = planner.believed_intentions() if config.record else None
@@ -172,16 +198,12 @@ def _loop(config: DriveConfig, world: World, planner: Planner, on_step) -> Drive
             frames.append(Frame(world.time, car.as_array(), crowd.pos.copy(), crowd.intention.copy(), outcome.contact.any,
                                 believed))
     t = round(world.time, 6)
-    # The first decision also loads the planner's compiled code; it is not a planning time.
-    ms = np.asarray(decision_ms[1:] or decision_ms)
     ped_hits, building_hits = world.pedestrian_collisions, world.building_collisions
     return DriveResult(
         map=world.scenario.name, planner=planner.name, seed=config.seed, outcome=outcome.status,
         success=outcome.status == "success", collision=ped_hits + building_hits > 0,
         ped_collisions=ped_hits, building_collisions=building_hits, time=t,
-        time_to_goal=t if outcome.status == "success" else None, decelerations=decelerations,
-        decisions=len(ms), decision_ms_mean=float(ms.mean()), decision_ms_p95=float(np.percentile(ms, 95)),
-        trials_per_decision=float(np.mean(trials)) if trials and None not in trials else None,
-        path_length=float(world.path_length), mean_peds_near=float(np.mean(near_counts)),
-        start_arm=world.start_arm, goal_arm=world.goal_arm, frames=frames, log=log, scenario=world.scenario,
+        time_to_goal=t if outcome.status == "success" else None, **stats.summary(),
+        path_length=float(world.path_length), start_arm=world.start_arm, goal_arm=world.goal_arm,
+        frames=frames, log=log, scenario=world.scenario,
     )

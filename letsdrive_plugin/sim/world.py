@@ -77,7 +77,7 @@ def check_settings(mirror: str, sim_dt: float, max_time: float, goal_tolerance: 
 def choose_start_goal(scenario: Scenario, rng: np.random.Generator) -> tuple[int, int, np.ndarray]:
     """A start arm, a different goal arm and the start pose (x, y, yaw), yaw jittered by up
     to 10 degrees as the paper randomises the car's initial direction."""
-    n = len(scenario.spec.arms)
+    n = len(scenario.ego_starts)
     start = int(rng.integers(n))
     goal = int((start + 1 + rng.integers(n - 1)) % n)
     x, y, yaw = scenario.ego_starts[start]

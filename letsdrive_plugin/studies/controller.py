@@ -1,0 +1,344 @@
+"""One vehicle of a user's SUMO simulation driven by one of our planners, inside their own loop.
+
+The user's loop owns ``simulationStep``; :meth:`LetsDriveController.step` is called once per
+step after it.  The controller
+
+- waits until its vehicle has departed and is inside the window (a square around a junction);
+- takes the vehicle over (speed and lane-change modes off), reads its route and builds the
+  reference path along the route's lanes to where the route leaves the window (the goal);
+- every step reads the persons (position, speed, angle) and the other vehicles near the car —
+  it never moves them — integrates our kinematic car for the user's step length, and places the
+  vehicle with ``moveToXY(keepRoute=3)`` (exact pose, mapped onto its own route, so the route
+  survives); the planner decides at its own rate, its command holding in between;
+- a red light ahead becomes a row of standing agents on the stop line, which every planner
+  avoids like pedestrians who never yield; other vehicles and bicycles are their outline
+  points moving at constant velocity;
+- hands the vehicle back at the goal, when it leaves the window, after ``max_time`` or on
+  :meth:`release`: SUMO's speed and lane-change modes are restored and its models take over on
+  the lane the vehicle is on.
+
+The POMDP planners assume PORCA pedestrians who yield to the car; SUMO's striping model does not
+yield (persons on a crossing with a green light walk on), which the study's collision rate shows.
+Collisions are our own geometric checks (the car's footprint against persons' discs and other
+vehicles' boxes), since SUMO misses many person-vehicle overlaps.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+from shapely.geometry import Polygon
+
+from sumo_scenarios import Scenario, UserError
+from sumo_scenarios.window import crossings_per_junction, read_net, scenario_from_net
+
+from ..physics.collision import hits_building, pedestrians_hit
+from ..physics.vehicle import CarState, VehicleParams
+from ..planners import Observation, Planner, Task, make_planner
+from ..sim.drive import DecisionStats, peds_near
+from ..sim.sumo_bridge import front_bumper, navigational_angle
+from .route import resample, route_polyline
+
+WAITING, DRIVING, RELEASED = "waiting", "driving", "released"
+GOAL_INSET = 2.0  # m inside the window's edge: where the route's goal lies
+TAKEOVER_INSET = 3.0  # m inside the window's edge before the controller takes the car over
+SEE_VEHICLES = 30.0  # m; other vehicles within this range of the car are seen
+STOP_LINE_POINTS = np.linspace(-1.5, 1.5, 7)  # m across the lane: a red light's standing agents
+PERSON_RADIUS = 0.25  # m, as the crowd's
+MOVING_PERSON_CALLS = ("moveTo", "moveToXY", "setSpeed", "remove", "appendWalkingStage", "replaceStage",
+                       "removeStages", "rerouteTraveltime", "add")  # what the controller must never call
+
+
+@dataclass(frozen=True)
+class StudySettings:
+    """size: m, the window's side.  center: network (x, y) of the window's centre (default: the
+    first junction ahead of the vehicle when it departs).  max_time: s the controller may drive
+    before it hands back.  goal_tolerance: m.  vclass: the ego's SUMO class (its drivable lanes)."""
+
+    size: float = 40.0
+    center: tuple[float, float] | None = None
+    max_time: float = 120.0
+    goal_tolerance: float = 2.0
+    vclass: str = "passenger"
+
+
+class LetsDriveController:
+    """Drives SUMO vehicle ``vehicle_id`` with ``planner`` (a name or a :class:`Planner`) through
+    one window of the network.  ``connection``: ``libsumo`` (default) or a ``traci``
+    connection.  ``vehicle``: our car's size and limits; ``max_speed`` (m/s) overrides its speed
+    limit.  ``seed``: the planner's randomness.  After a drive, :meth:`row` is its JSON row."""
+
+    def __init__(self, vehicle_id: str, planner: str | Planner = "nh-porca", connection=None,
+                 settings: StudySettings = StudySettings(), vehicle: VehicleParams = VehicleParams(),
+                 max_speed: float | None = None, seed: int = 0, **planner_config):
+        if connection is None:
+            import libsumo as connection
+        self.conn, self.vid, self.settings, self.seed = connection, vehicle_id, settings, seed
+        if max_speed is not None:
+            if not max_speed > 0:
+                raise UserError(f"max_speed must be positive, got {max_speed}")
+            vehicle = VehicleParams(**{**vehicle.__dict__, "max_speed": float(max_speed)})
+        self.vehicle = vehicle
+        self.planner = make_planner(planner, **planner_config) if isinstance(planner, str) else planner
+        self.net_file = self._net_file()
+        self.status = WAITING
+        self.outcome: str | None = None
+        self.scenario: Scenario | None = None
+        self.stats = DecisionStats()
+        self.ped_collisions = self.vehicle_collisions = self.building_collisions = self.red_light_violations = 0
+        self.path_length = 0.0
+        self._contact = (False, False, False)
+        self._tls: tuple | None = None
+
+    def _net_file(self) -> str:
+        files = self.conn.simulation.getOption("net-file")
+        return files.split(",")[0]
+
+    # --- the user's loop calls this once per simulation step -------------------------------
+    def step(self) -> str:
+        """Advance the controller by one of the user's steps; returns "waiting", "driving" or
+        "released"."""
+        if self.status == RELEASED:
+            return self.status
+        present = self.vid in self.conn.vehicle.getIDList()
+        if self.status == WAITING:
+            if present:
+                self._maybe_take_over()
+            return self.status
+        if not present:  # removed by the user or SUMO while we drove
+            self._finish("vanished", hand_back=False)
+            return self.status
+        self._drive_one_step()
+        return self.status
+
+    def release(self) -> None:
+        """Hand the vehicle back to SUMO now."""
+        if self.status == DRIVING:
+            self._finish("released")
+        self.status = RELEASED
+
+    # --- taking over ------------------------------------------------------------------------
+    def _sumo_pose(self) -> tuple[float, float, float, float]:
+        """The vehicle's rear axle (x, y) in window coordinates, yaw (rad) and speed (m/s)."""
+        fx, fy = self.conn.vehicle.getPosition(self.vid)
+        yaw = math.radians(90.0 - self.conn.vehicle.getAngle(self.vid))
+        ox, oy = self.scenario.origin
+        front = self.vehicle.front
+        return fx - ox - front * math.cos(yaw), fy - oy - front * math.sin(yaw), yaw, self.conn.vehicle.getSpeed(self.vid)
+
+    def _window_center(self) -> tuple[float, float]:
+        """The junction ahead on the vehicle's route with the most pedestrian crossings (the
+        first of equals)."""
+        if self.settings.center is not None:
+            return self.settings.center
+        net = read_net(self.net_file)
+        route = self.conn.vehicle.getRoute(self.vid)
+        index = max(self.conn.vehicle.getRouteIndex(self.vid), 0)
+        nodes = [net.getEdge(e).getToNode() for e in route[index:]]
+        crossings = crossings_per_junction(net)
+        best = max(nodes, key=lambda n: crossings.get(n.getID(), 0))  # max keeps the first of equals
+        return tuple(float(v) for v in best.getCoord()[:2])
+
+    def _maybe_take_over(self) -> None:
+        if self.scenario is None:
+            self.scenario = scenario_from_net(self.net_file, self._window_center(), self.settings.size,
+                                              self.settings.vclass)
+        x, y, yaw, v = self._sumo_pose()
+        h = self.scenario.half - TAKEOVER_INSET
+        if not (abs(x) < h and abs(y) < h):
+            return
+        path = self._reference_path(x, y)
+        if path is None:
+            return
+        self.path, self.goal = path, path[-1, :2].copy()
+        self.car = CarState(x, y, yaw, min(v, self.vehicle.max_speed))
+        self.modes = (self.conn.vehicle.getSpeedMode(self.vid), self.conn.vehicle.getLaneChangeMode(self.vid))
+        self.conn.vehicle.setSpeedMode(self.vid, 0)
+        self.conn.vehicle.setLaneChangeMode(self.vid, 0)
+        sc = self.scenario
+        goal_node = sc.ego_goal_node(int(np.argmin(np.hypot(*(sc.ego_goals - self.goal).T)))) if len(sc.ego_goals) \
+            else len(sc.waypoints) - 1
+        self.planner.reset(Task(sc, self.vehicle, self.goal.copy(), goal_node, self.seed, path))
+        self.start_time = self.conn.simulation.getTime()
+        self.dt = self.conn.simulation.getDeltaT()
+        self.next_decision = self.start_time
+        self.command = None
+        self.status = DRIVING
+
+    def _reference_path(self, x: float, y: float) -> np.ndarray | None:
+        """The route's lanes from the car to where they leave the window (inset ``GOAL_INSET``)."""
+        net = read_net(self.net_file)
+        lane = self.conn.vehicle.getLaneID(self.vid)
+        if not lane:
+            return None
+        points = route_polyline(net, list(self.conn.vehicle.getRoute(self.vid)),
+                                self.conn.vehicle.getRouteIndex(self.vid), lane, ahead=3 * self.scenario.half)
+        ox, oy = self.scenario.origin
+        path = resample([(px - ox, py - oy) for px, py in points])
+        start = int(np.argmin(np.hypot(path[:, 0] - x, path[:, 1] - y)))
+        path = path[start:]
+        h = self.scenario.half - GOAL_INSET
+        outside = np.flatnonzero((np.abs(path[:, 0]) > h) | (np.abs(path[:, 1]) > h))
+        end = outside[0] if len(outside) else len(path)
+        return path[:end] if end >= 4 else None
+
+    # --- driving ----------------------------------------------------------------------------
+    def _observe(self, now: float) -> Observation:
+        conn, (ox, oy), h = self.conn, self.scenario.origin, self.scenario.half
+        ids, pos, vel = [], [], []
+        for pid in conn.person.getIDList():
+            px, py = conn.person.getPosition(pid)
+            px, py = px - ox, py - oy
+            if abs(px) > h or abs(py) > h:
+                continue
+            speed, angle = conn.person.getSpeed(pid), math.radians(conn.person.getAngle(pid))
+            ids.append(pid)
+            pos.append((px, py))
+            vel.append((speed * math.sin(angle), speed * math.cos(angle)))
+        self.ped_pos = np.asarray(pos, float).reshape(-1, 2)
+        others = self._vehicle_points() + self._stop_line()
+        return Observation(now - self.start_time, self.car.as_array(), self.ped_pos,
+                           np.asarray(vel, float).reshape(-1, 2), self.goal.copy(), np.asarray(ids),
+                           np.asarray(others, float).reshape(-1, 4))
+
+    def _vehicle_boxes(self) -> list[tuple[Polygon, float, float]]:
+        """Other vehicles near the car: footprint polygon (window coordinates) and velocity."""
+        conn, (ox, oy) = self.conn, self.scenario.origin
+        out = []
+        for other in conn.vehicle.getIDList():
+            if other == self.vid:
+                continue
+            fx, fy = conn.vehicle.getPosition(other)
+            fx, fy = fx - ox, fy - oy
+            if math.hypot(fx - self.car.x, fy - self.car.y) > SEE_VEHICLES:
+                continue
+            yaw = math.radians(90.0 - conn.vehicle.getAngle(other))
+            length, half_w, speed = conn.vehicle.getLength(other), conn.vehicle.getWidth(other) / 2, conn.vehicle.getSpeed(other)
+            c, s = math.cos(yaw), math.sin(yaw)
+            corners = [(fx - a * c - b * s, fy - a * s + b * c) for a, b in ((0, half_w), (length, half_w),
+                                                                          (length, -half_w), (0, -half_w))]
+            out.append((Polygon(corners), speed * c, speed * s))
+        return out
+
+    def _vehicle_points(self) -> list[tuple[float, float, float, float]]:
+        """Each nearby vehicle as its corners and the middles of its ends, moving at its velocity."""
+        points = []
+        for box, vx, vy in self._vehicle_boxes():
+            ring = list(box.exterior.coords)[:4]
+            mids = [((ring[0][0] + ring[3][0]) / 2, (ring[0][1] + ring[3][1]) / 2),
+                    ((ring[1][0] + ring[2][0]) / 2, (ring[1][1] + ring[2][1]) / 2)]
+            points += [(x, y, vx, vy) for x, y in ring + mids]
+        return points
+
+    def _next_light(self) -> tuple | None:
+        lights = self.conn.vehicle.getNextTLS(self.vid)
+        return lights[0] if lights else None
+
+    def _stop_line(self) -> list[tuple[float, float, float, float]]:
+        """A red (or a yellow the car can still stop for) light ahead as standing agents across
+        the path at the stop line."""
+        light = self._next_light()
+        if light is None:
+            return []
+        _, _, dist, state = light
+        v = self.car.v
+        stop = state in "rRu" or (state in "yY" and dist > v * v / (2 * self.vehicle.max_accel) + 1.0)
+        if not stop or dist > 60.0:
+            return []
+        # The stop line lies ``dist`` m beyond the front bumper along the path.
+        fx, fy = front_bumper(self.car.x, self.car.y, self.car.yaw, self.vehicle.front)
+        path = self.path
+        start = int(np.argmin(np.hypot(path[:, 0] - fx, path[:, 1] - fy)))
+        k = min(start + int(round(dist / 0.5)), len(path) - 1)
+        x, y, yaw = path[k]
+        nx, ny = -math.sin(yaw), math.cos(yaw)
+        return [(x + d * nx, y + d * ny, 0.0, 0.0) for d in STOP_LINE_POINTS]
+
+    def _count_red_light(self) -> None:
+        """A light left behind while its last state was red is a red-light violation."""
+        light = self._next_light()
+        key = None if light is None else light[:2]
+        if self._tls is not None and key != self._tls[0] and self._tls[1] in "rR":
+            self.red_light_violations += 1
+        self._tls = None if light is None else (key, light[3])
+
+    def _drive_one_step(self) -> None:
+        now = self.conn.simulation.getTime()
+        car, veh = self.car, self.vehicle
+        obs = self._observe(now)
+        if now + 1e-9 >= self.next_decision:
+            t0 = time.perf_counter()
+            self.command = self.planner.act(obs)
+            self.stats.add((time.perf_counter() - t0) * 1e3, self.planner.stats().get("trials"), self.command.accel,
+                           car.v, peds_near(self.ped_pos, car.as_array()))
+            self.next_decision += self.planner.decision_period * max(1, math.ceil(self.dt / self.planner.decision_period - 1e-9))
+        x0, y0 = car.x, car.y
+        car.step(self.command.steer, self.command.accel, self.dt, veh)
+        self.path_length += math.hypot(car.x - x0, car.y - y0)
+        self._count_contacts()
+        self._count_red_light()
+        fx, fy = front_bumper(car.x, car.y, car.yaw, veh.front)
+        ox, oy = self.scenario.origin
+        self.conn.vehicle.moveToXY(self.vid, "", -1, fx + ox, fy + oy, angle=navigational_angle(car.yaw), keepRoute=3)
+        h = self.scenario.half
+        if self._at_goal():
+            self._finish("success")
+        elif abs(car.x) > h or abs(car.y) > h:
+            self._finish("left_window")
+        elif now + self.dt - self.start_time >= self.settings.max_time - 1e-9:
+            self._finish("timeout")
+
+    def _at_goal(self) -> bool:
+        """Within ``goal_tolerance`` of the goal, or across the goal line (the path's normal at
+        its end) within a lane's width of it: a fast car may pass the goal between two steps."""
+        car, (gx, gy, gyaw) = self.car, self.path[-1]
+        dx, dy = car.x - gx, car.y - gy
+        along, across = dx * math.cos(gyaw) + dy * math.sin(gyaw), -dx * math.sin(gyaw) + dy * math.cos(gyaw)
+        tol = self.settings.goal_tolerance
+        return math.hypot(dx, dy) <= tol or (along >= 0 and abs(across) <= tol + 1.5)
+
+    def _count_contacts(self) -> None:
+        car, veh = self.car, self.vehicle
+        hit_ped = car.v > 1e-3 and len(self.ped_pos) > 0 and len(
+            pedestrians_hit(car.x, car.y, car.yaw, veh.front, veh.rear, veh.half_width, self.ped_pos, PERSON_RADIUS)) > 0
+        c, s = math.cos(car.yaw), math.sin(car.yaw)
+        ours = Polygon([(car.x + a * c - b * s, car.y + a * s + b * c) for a, b in (
+            (veh.front, veh.half_width), (-veh.rear, veh.half_width), (-veh.rear, -veh.half_width), (veh.front, -veh.half_width))])
+        hit_vehicle = any(ours.intersects(box) for box, _, _ in self._vehicle_boxes())
+        hit_building = hits_building(car.x, car.y, car.yaw, veh.front, veh.rear, veh.half_width, self.scenario.grid)
+        before = self._contact
+        self.ped_collisions += int(hit_ped and not before[0])
+        self.vehicle_collisions += int(hit_vehicle and not before[1])
+        self.building_collisions += int(hit_building and not before[2])
+        self._contact = (bool(hit_ped), bool(hit_vehicle), bool(hit_building))
+
+    def _finish(self, outcome: str, hand_back: bool = True) -> None:
+        self.outcome = outcome
+        self.end_time = self.conn.simulation.getTime() + (self.dt if hand_back else 0.0)
+        if hand_back:
+            speed_mode, lane_change_mode = self.modes
+            self.conn.vehicle.setSpeedMode(self.vid, speed_mode)
+            self.conn.vehicle.setLaneChangeMode(self.vid, lane_change_mode)
+            self.conn.vehicle.setSpeed(self.vid, -1)  # SUMO's car-following model takes over again
+        self.status = RELEASED
+
+    def row(self) -> dict:
+        """The drive's JSON row: the keys of ``letsdrive drive`` plus the study's own."""
+        if self.outcome is None:
+            raise UserError(f"vehicle {self.vid} was never driven by the controller (it did not enter the window)")
+        t = round(self.end_time - self.start_time, 6)
+        success = self.outcome == "success"
+        return {
+            "map": self.scenario.name, "planner": self.planner.name, "seed": self.seed, "outcome": self.outcome,
+            "success": success, "collision": self.ped_collisions + self.vehicle_collisions + self.building_collisions > 0,
+            "ped_collisions": self.ped_collisions, "building_collisions": self.building_collisions, "time": t,
+            "time_to_goal": t if success else None, **self.stats.summary(), "path_length": self.path_length,
+            "start_arm": None, "goal_arm": None, "vehicle": self.vid, "vehicle_collisions": self.vehicle_collisions,
+            "red_light_violations": self.red_light_violations, "max_speed": self.vehicle.max_speed,
+            "step_length": self.dt, "window": [*self.scenario.origin, 2 * self.scenario.half],
+        }
+
+
+__all__ = ["DRIVING", "LetsDriveController", "MOVING_PERSON_CALLS", "RELEASED", "StudySettings", "WAITING"]
