@@ -28,17 +28,19 @@ TOOLS = Path(sumo.SUMO_HOME) / "tools"
 DEMAND_END = 600  # s of random demand in the generated studies
 
 
-def _run(cmd: list[str]) -> None:
-    done = subprocess.run(cmd, capture_output=True, text=True)
+def _run(cmd: list[str], cwd: Path | None = None) -> None:
+    done = subprocess.run(cmd, capture_output=True, text=True, cwd=cwd)
     if done.returncode != 0:
         raise NetworkError(f"{Path(cmd[0]).name} {' '.join(cmd[1:3])}... failed: {done.stderr.strip()[-300:]}")
 
 
 def _random_demand(folder: Path, net: str, seed: int, car_period: float, ped_period: float) -> list[str]:
     trips = [sys.executable, str(TOOLS / "randomTrips.py"), "-n", net, "-e", str(DEMAND_END), "--seed", str(seed)]
+    # randomTrips writes helper files into its working folder: keep them in the study's.
     _run([*trips, "-p", str(car_period), "--fringe-factor", "10", "--min-distance", "60", "--validate",
-          "-o", str(folder / "cars.rou.xml"), "-r", str(folder / "cars.routes.xml")])
-    _run([*trips, "--pedestrians", "-p", str(ped_period), "-o", str(folder / "persons.rou.xml"), "--prefix", "p"])
+          "-o", str(folder / "cars.rou.xml"), "-r", str(folder / "cars.routes.xml")], cwd=folder)
+    _run([*trips, "--pedestrians", "-p", str(ped_period), "-o", str(folder / "persons.rou.xml"), "--prefix", "p"],
+         cwd=folder)
     return ["cars.routes.xml", "persons.rou.xml"]
 
 
