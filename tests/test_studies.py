@@ -136,3 +136,29 @@ def test_attach_prints_the_drive_row(cli):
     assert proc.returncode == 0, proc.stderr
     row = json.loads(proc.stdout)
     assert {"outcome", "time", "decelerations", "red_light_violations", "vehicle_collisions", "arrived"} <= set(row)
+
+
+def test_a_red_light_holds_the_car_at_its_stop_line():
+    # Vehicle 41 of the RiLSA study reaches the signalised junction on red.
+    row = attach(example_study("rilsa"), "41", "nh-porca", max_speed=6.0)
+    assert row["outcome"] == "success" and row["red_light_violations"] == 0
+    assert row["time"] > 15.0  # it waited for green: the crossing alone takes about 5 s
+
+
+def test_the_controller_takes_a_traci_connection_and_one_second_steps():
+    import sumolib
+    import traci
+
+    label = "study-traci"
+    traci.start([sumolib.checkBinary("sumo"), "-c", str(example_study("grid")), "--step-length", "1",
+                 "--no-step-log", "--no-warnings"], label=label)
+    conn = traci.getConnection(label)
+    try:
+        controller = LetsDriveController("42", "nh-porca", conn, max_speed=6.0)
+        while conn.simulation.getTime() < 400 and controller.step() != "released":
+            conn.simulationStep()
+        row = controller.row()
+        assert conn.simulation.getDeltaT() == 1.0  # the user's step length, untouched
+    finally:
+        conn.close()
+    assert row["outcome"] == "success" and row["step_length"] == 1.0 and row["decisions"] >= 3

@@ -147,7 +147,7 @@ class LetsDriveController:
                                               self.settings.vclass)
         x, y, yaw, v = self._sumo_pose()
         h = self.scenario.half - TAKEOVER_INSET
-        if not (abs(x) < h and abs(y) < h):
+        if not (abs(x) < h and abs(y) < h) or self._too_late_for(self._next_light(), min(v, self.vehicle.max_speed)):
             return
         path = self._reference_path(x, y)
         if path is None:
@@ -236,6 +236,14 @@ class LetsDriveController:
         lights = self.conn.vehicle.getNextTLS(self.vid)
         return lights[0] if lights else None
 
+    def _braking_distance(self, v: float) -> float:
+        return v * v / (2 * self.vehicle.max_accel) + 1.0
+
+    def _too_late_for(self, light, v: float) -> bool:
+        """A red or yellow light closer than our car could stop from ``v``: SUMO, which is
+        stopping for it, keeps the vehicle until it has stopped or the light has changed."""
+        return light is not None and light[3] in "rRuyY" and light[2] < self._braking_distance(v)
+
     def _stop_line(self) -> list[tuple[float, float, float, float]]:
         """A red (or a yellow the car can still stop for) light ahead as standing agents across
         the path at the stop line."""
@@ -243,8 +251,7 @@ class LetsDriveController:
         if light is None:
             return []
         _, _, dist, state = light
-        v = self.car.v
-        stop = state in "rRu" or (state in "yY" and dist > v * v / (2 * self.vehicle.max_accel) + 1.0)
+        stop = state in "rRu" or (state in "yY" and dist > self._braking_distance(self.car.v))
         if not stop or dist > 60.0:
             return []
         # The stop line lies ``dist`` m beyond the front bumper along the path.
