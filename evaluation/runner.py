@@ -30,23 +30,25 @@ def run_episode(job: EpisodeJob) -> dict:
 
 def save_trajectory(result, folder: Path) -> Path:
     """Write a drive's frames as ``MAP-PLANNER-SEED.npz``: t (T,), car (T, 4) rear-axle x, y,
-    yaw, v; ped_pos (T, N, 2); intention (T, N); colliding (T,)."""
+    yaw, v; ped_pos (T, N, 2); intention (T, N); colliding (T,); command (T, 2) steer, accel."""
     folder.mkdir(parents=True, exist_ok=True)
     path = folder / f"{result.map}-{result.planner}-{result.seed}.npz"
     f = result.frames
     np.savez_compressed(path, t=np.array([x.t for x in f]), car=np.stack([x.car for x in f]),
                         ped_pos=np.stack([x.ped_pos for x in f]).astype(np.float32),
                         intention=np.stack([x.intention for x in f]).astype(np.int16),
-                        colliding=np.array([x.colliding for x in f]))
+                        colliding=np.array([x.colliding for x in f]),
+                        command=np.array([x.command for x in f], np.float64).reshape(-1, 2))
     return path
 
 
 def load_trajectory(path: Path) -> list[Frame]:
     """The frames of a drive saved by :func:`save_trajectory`."""
     with np.load(path) as z:
-        return [Frame(float(t), car, pos, intention, bool(hit))
-                for t, car, pos, intention, hit in zip(z["t"], z["car"], z["ped_pos"].astype(np.float64),
-                                                       z["intention"].astype(np.int64), z["colliding"])]
+        commands = z["command"] if "command" in z.files else [None] * len(z["t"])  # older files have none
+        return [Frame(float(t), car, pos, intention, bool(hit), None, None if c is None else (float(c[0]), float(c[1])))
+                for t, car, pos, intention, hit, c in zip(z["t"], z["car"], z["ped_pos"].astype(np.float64),
+                                                          z["intention"].astype(np.int64), z["colliding"], commands)]
 
 
 def run_settings(jobs: list[EpisodeJob]) -> dict:

@@ -101,3 +101,15 @@ def test_renders_show_a_belief_where_the_planner_has_one():
     pomdp.frames[-1].believed = None
     without = drive_frames(pomdp, every=10**6)[-1]
     assert with_belief.shape == without.shape and np.any(with_belief != without)
+
+
+def test_renders_show_the_executed_command():
+    from letsdrive_plugin.sim.render import drive_frames
+
+    result = run_drive(replace(SHORT, max_time=2.0, record=True))
+    last = result.frames[-1]
+    assert last.command is not None and len(last.command) == 2
+    shown = drive_frames(result, every=10**6)[-1]
+    last.command = (0.5, -1.5)  # another command: another arrow and caption
+    other = drive_frames(result, every=10**6)[-1]
+    assert np.any(shown != other)

@@ -67,8 +67,9 @@ class DriveConfig:
 @dataclass
 class Frame:
     """One recorded instant, for rendering: time, car (x, y, yaw, v), pedestrian positions and
-    intentions, whether the car was in collision, and — for planners with a belief — each
-    pedestrian's most likely intention and its probability at the last decision ((N,), (N,))."""
+    intentions, whether the car was in collision, the command it executes (steer rad, accel
+    m/s^2), and — for planners with a belief — each pedestrian's most likely intention and its
+    probability at the last decision ((N,), (N,))."""
 
     t: float
     car: np.ndarray
@@ -76,6 +77,7 @@ class Frame:
     intention: np.ndarray
     colliding: bool
     believed: tuple[np.ndarray, np.ndarray] | None = None
+    command: tuple[float, float] | None = None
 
 
 @dataclass
@@ -196,7 +198,7 @@ def _loop(config: DriveConfig, world: World, planner: Planner, on_step) -> Drive
             log[-1].crash_speed = car.v
         if config.record:
             frames.append(Frame(world.time, car.as_array(), crowd.pos.copy(), crowd.intention.copy(), outcome.contact.any,
-                                believed))
+                                believed, (command.steer, command.accel)))
     t = round(world.time, 6)
     ped_hits, building_hits = world.pedestrian_collisions, world.building_collisions
     return DriveResult(

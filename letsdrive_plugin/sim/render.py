@@ -19,6 +19,7 @@ CAR = (40, 160, 40)
 CAR_HIT = (30, 30, 230)
 PATH = (60, 200, 60)
 STOPPED = (120, 120, 120)
+ACCELERATING, HOLDING, BRAKING = (40, 170, 40), (110, 110, 110), (40, 40, 220)
 
 
 def _goal_colours(n: int) -> np.ndarray:
@@ -31,7 +32,8 @@ class TopDownView:
     """Draws the world from above: map, pedestrians coloured by hidden goal (grey = stop) with
     a faint line to it, the car's footprint (red while colliding), its trail and its goal; with
     a planner's belief, a ring round each pedestrian in the colour of the goal it believes most
-    likely, the wider the surer."""
+    likely, the wider the surer; the executed command as an arrow from the front bumper along
+    the front wheels (green: accelerating, grey: holding, red: braking) and in the caption."""
 
     def __init__(self, scenario: Scenario, vehicle: VehicleParams = VehicleParams(), px_per_m: float = 10.0,
                  ped_radius: float = 0.25):
@@ -39,6 +41,7 @@ class TopDownView:
         self.canvas = Canvas(scenario, px_per_m)
         self.base = draw_map(scenario, self.canvas, annotate=False)
         self.colours = [tuple(int(v) for v in c) for c in _goal_colours(len(scenario.ped_goals))]
+        self.front = vehicle.front
         self.corners = np.array([[vehicle.front, vehicle.half_width], [-vehicle.rear, vehicle.half_width],
                                  [-vehicle.rear, -vehicle.half_width], [vehicle.front, -vehicle.half_width]])
 
@@ -69,6 +72,14 @@ class TopDownView:
         rot = np.array([[math.cos(yaw), -math.sin(yaw)], [math.sin(yaw), math.cos(yaw)]])
         canvas.poly(img, self.corners @ rot.T + (x, y), CAR_HIT if frame.colliding else CAR)
         text = f"{caption}  t={frame.t:5.1f}s v={v:.2f}m/s"
+        if frame.command is not None:
+            steer, accel = frame.command
+            colour = ACCELERATING if accel > 0.05 else (BRAKING if accel < -0.05 else HOLDING)
+            front = np.array([x, y]) + self.front * np.array([math.cos(yaw), math.sin(yaw)])
+            tip = front + 2.0 * np.array([math.cos(yaw + steer), math.sin(yaw + steer)])
+            a, b = (tuple(int(round(c)) for c in canvas.px(q)) for q in (front, tip))
+            cv2.arrowedLine(img, a, b, colour, 2, cv2.LINE_AA, tipLength=0.35)
+            text += f" steer={math.degrees(steer):+4.0f}deg a={accel:+.1f}"
         cv2.putText(img, text, (6, 16), cv2.FONT_HERSHEY_SIMPLEX, 0.42, (0, 0, 0), 1, cv2.LINE_AA)
         return cv2.cvtColor(img, cv2.COLOR_BGR2RGB)
 
@@ -113,7 +124,7 @@ def _palette(frames: list[np.ndarray], colours: int = 128) -> Image.Image:
     shared palette makes the GIF about a third smaller and ten times faster to write than
     per-frame RGB."""
     picks = [frames[i] for i in np.linspace(0, len(frames) - 1, min(8, len(frames))).astype(int)]
-    marks = [CAR, CAR_HIT, PATH, STOPPED, (0, 0, 0), (255, 255, 255)]
+    marks = [CAR, CAR_HIT, PATH, STOPPED, ACCELERATING, HOLDING, BRAKING, (0, 0, 0), (255, 255, 255)]
     swatch = np.zeros((8, picks[0].shape[1], 3), np.uint8)
     for k, bgr in enumerate(marks):
         swatch[:, k * 8:(k + 1) * 8] = bgr[::-1]  # the marks are OpenCV (BGR) colours
