@@ -69,6 +69,7 @@ def render_main(argv: list[str]) -> int:
     p.add_argument("--fps", type=float, default=10.0, help="frames per second")
     args = p.parse_args(argv)
     from letsdrive_plugin.sim.render import (
+        animation_fps,
         animation_frames,
         check_animation_path,
         every_for,
@@ -89,9 +90,10 @@ def render_main(argv: list[str]) -> int:
     if "trajectory" not in row:
         raise UserError("the drive was not saved; rerun the evaluation into a new folder with --trajectories")
     frames = load_trajectory(Path(row["trajectory"]))
+    fps = animation_fps(args.out, frames, args.fps)
     images = animation_frames(load_scenario(row["map"]), frames, row["goal_arm"],
-                              f"{row['map']} {row['planner']} seed {row['seed']}", every=every_for(frames, args.fps))
-    print(f"animation: {write_animation(images, args.out, fps=args.fps)}", file=sys.stderr)
+                              f"{row['map']} {row['planner']} seed {row['seed']}", every=every_for(frames, fps))
+    print(f"animation: {write_animation(images, args.out, fps=fps)}", file=sys.stderr)
     return 0
 
 

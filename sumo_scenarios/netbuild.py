@@ -23,7 +23,7 @@ from .errors import NetworkError
 from .spec import MapSpec, arm_polyline
 
 SUMO_VERSION = "1.28.0"
-GENERATOR_VERSION = "4"
+GENERATOR_VERSION = "5"
 NETCONVERT_OPTIONS = (
     "--no-turnarounds",
     "--offset.disable-normalization",
@@ -73,14 +73,27 @@ def plain_xml(spec: MapSpec) -> tuple[str, str]:
     return ("<nodes>\n" + "\n".join(nodes) + "\n</nodes>\n", "<edges>\n" + "\n".join(edges) + "\n</edges>\n")
 
 
-def sumocfg_xml(net_name: str) -> str:
+def sumocfg_xml(net_name: str, view_name: str) -> str:
     return (
         "<configuration>\n"
         f'  <input><net-file value="{net_name}"/></input>\n'
         '  <time><step-length value="0.1"/></time>\n'
         '  <processing><collision.action value="none"/>'
         '<intermodal-collision.action value="none"/></processing>\n'
+        f'  <gui_only><gui-settings-file value="{view_name}"/></gui_only>\n'
         "</configuration>\n"
+    )
+
+
+def view_xml() -> str:
+    """sumo-gui's view of a map: the square centred on the origin (zoom 100 fits the network),
+    real-world colours, 100 ms between steps so a 0.1 s drive plays at about real time."""
+    return (
+        "<viewsettings>\n"
+        '  <scheme name="real world"/>\n'
+        '  <viewport zoom="100" x="0.00" y="0.00"/>\n'
+        '  <delay value="100"/>\n'
+        "</viewsettings>\n"
     )
 
 
@@ -112,7 +125,8 @@ def build_network(spec: MapSpec, root: Path | None = None) -> Path:
         if proc.returncode != 0 or not net.exists():
             last = (proc.stderr.strip().splitlines() or ["no output"])[-1]
             raise NetworkError(f"netconvert failed for map {spec.name}: {last}")
-        (tmp / f"{spec.name}.sumocfg").write_text(sumocfg_xml(net.name))
+        (tmp / f"{spec.name}.view.xml").write_text(view_xml())
+        (tmp / f"{spec.name}.sumocfg").write_text(sumocfg_xml(net.name, f"{spec.name}.view.xml"))
         (tmp / "spec.json").write_text(json.dumps(spec.to_dict(), indent=1))
         try:
             tmp.rename(out)

@@ -113,3 +113,15 @@ def test_renders_show_the_executed_command():
     last.command = (0.5, -1.5)  # another command: another arrow and caption
     other = drive_frames(result, every=10**6)[-1]
     assert np.any(shown != other)
+
+
+def test_a_long_drive_makes_a_gif_of_at_most_300_frames_in_real_time():
+    from letsdrive_plugin.sim.drive import Frame
+    from letsdrive_plugin.sim.render import MAX_GIF_FRAMES, animation_fps, every_for
+
+    frames = [Frame(0.1 * k, np.zeros(4), np.zeros((0, 2)), np.zeros(0, int), False) for k in range(1201)]
+    fps = animation_fps("long.gif", frames, 10.0)
+    kept = len(range(0, len(frames), every_for(frames, fps)))
+    assert kept <= MAX_GIF_FRAMES + 1 and kept / fps == pytest.approx(120.0, rel=0.05)  # still real time
+    assert animation_fps("long.mp4", frames, 10.0) == 10.0  # MP4 keeps every frame asked for
+    assert animation_fps("short.gif", frames[:100], 10.0) == 10.0

@@ -96,3 +96,14 @@ def test_user_map_from_json(tmp_path):
     path = tmp_path / "my-t.json"
     path.write_text(json.dumps(data))
     assert load_scenario(str(path)).name == "my-t"
+
+
+def test_the_generated_sumocfg_opens_with_the_maps_view():
+    import xml.etree.ElementTree as ET
+
+    sc = load_scenario("t-12")
+    cfg = ET.parse(sc.sumocfg).getroot()
+    view = sc.sumocfg.parent / cfg.find("gui_only/gui-settings-file").get("value")
+    viewport = ET.parse(view).getroot().find("viewport")
+    assert (float(viewport.get("x")), float(viewport.get("y"))) == (0.0, 0.0)  # the map square's centre
+    assert cfg.find("input/net-file").get("value") == sc.net_file.name

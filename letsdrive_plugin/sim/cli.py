@@ -94,8 +94,9 @@ def main(argv: list[str]) -> int:
             bar.close()
     print(json.dumps({**result.row(), "planner_config": budget}))
     if args.render:
-        from .render import drive_frames, every_for, write_animation
+        from .render import animation_fps, drive_frames, every_for, write_animation
 
-        frames = drive_frames(result, config.vehicle, every=every_for(result.frames, args.fps))
-        print(f"animation: {write_animation(frames, args.render, fps=args.fps)}", file=sys.stderr)
+        fps = animation_fps(args.render, result.frames, args.fps)
+        frames = drive_frames(result, config.vehicle, every=every_for(result.frames, fps))
+        print(f"animation: {write_animation(frames, args.render, fps=fps)}", file=sys.stderr)
     return 0

@@ -99,6 +99,19 @@ def animation_frames(scenario: Scenario, frames: list[Frame], goal_arm: int, cap
     return out
 
 
+MAX_GIF_FRAMES = 300  # a GIF of a long dense drive stays a few MB; an MP4 keeps every frame
+
+
+def animation_fps(path: str | Path, frames: list[Frame], fps: float) -> float:
+    """The frame rate to animate ``frames`` at: ``fps``, except that a GIF of a long drive keeps at
+    most ``MAX_GIF_FRAMES`` frames (a 120 s dense drive at 10 fps was 21 MB); it still plays in
+    real time, in coarser steps."""
+    if Path(path).suffix.lower() != ".gif" or len(frames) < 2:
+        return fps
+    duration = frames[-1].t - frames[0].t
+    return min(fps, MAX_GIF_FRAMES / max(duration, 1e-9))
+
+
 def every_for(frames: list[Frame], fps: float) -> int:
     """Which recorded steps an animation at ``fps`` frames per second keeps: every k-th."""
     dt = frames[1].t - frames[0].t if len(frames) > 1 else 0.1
