@@ -65,6 +65,31 @@ def test_a_job_that_always_kills_its_worker_is_reported(tmp_path):
     assert len(out) == 1 and isinstance(out[0][1], WorkerDied)
 
 
+def drive_or_break_sumo(job):
+    """A drive whose SUMO refuses to start for seed 1 (libsumo fails inside the worker)."""
+    from evaluation.runner import run_episode
+
+    if job.seed == 1:
+        return job.row(job.run(sumo_args=("--no-such-option", "1")))
+    return run_episode(job)
+
+
+def test_a_sumo_failure_inside_a_worker_fails_that_drive_with_its_reason(tmp_path, capsys):
+    from letsdrive_plugin.runs.jobs import make_jobs, run_jobs
+    from sumo_scenarios import get_map
+
+    jobs = make_jobs([get_map("cross-10")], ["nh-porca"], 3, max_time=2.0)
+    store = EpisodeStore(tmp_path / "episodes.jsonl")
+    rows = run_jobs(jobs, drive_or_break_sumo, store, workers=2, progress=False)
+    assert sorted(r["seed"] for r in rows) == [0, 2]  # the others finished; the batch did not hang
+    err = capsys.readouterr().err
+    assert "failed: map=cross-10 planner=nh-porca seed=1" in err and "TraCIException" in err
+    # Not stored, so a rerun drives it again (here: with SUMO working).
+    from evaluation.runner import run_episode
+
+    assert sorted(r["seed"] for r in run_jobs(jobs, run_episode, store, progress=False)) == [0, 1, 2]
+
+
 def test_killed_evaluation_resumes_without_losing_or_repeating_drives(tmp_path):
     out = tmp_path / "run"
     cmd = [sys.executable, "-m", "letsdrive_plugin.cli", "evaluate", "--maps", "cross-10,t-08", "--episodes", "8",

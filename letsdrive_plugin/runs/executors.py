@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import multiprocessing as mp
 import os
+import pickle
 import signal
 from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
@@ -70,7 +71,7 @@ class LocalPoolExecutor:
             try:
                 pool = ProcessPoolExecutor(self.workers, mp_context=ctx, initializer=_die_with_parent,
                                            initargs=(os.getpid(),))
-                futures = {pool.submit(fn, j): j for j in pending}
+                futures = {pool.submit(_call, fn, j): j for j in pending}
             finally:
                 signal.signal(signal.SIGINT, handler)
             with pool:
@@ -102,6 +103,23 @@ class LocalPoolExecutor:
                     for job in [j for j in pending if tries[id(j)] > self.retries]:
                         pending.remove(job)
                         yield job, WorkerDied(f"worker died {tries[id(job)]} times on this job")
+
+
+class JobFailed(Exception):
+    """A job's exception that could not cross back from its worker (libsumo's, say), as text."""
+
+
+def _call(fn: Callable[[Any], Any], job: Any) -> Any:
+    """Run ``fn(job)`` in a worker; an exception that does not pickle comes back as
+    :class:`JobFailed` with its type and message, so the reason of a failure is never lost."""
+    try:
+        return fn(job)
+    except Exception as exc:
+        try:
+            pickle.dumps(exc)
+        except Exception:
+            raise JobFailed(f"{type(exc).__name__}: {exc}") from None
+        raise
 
 
 def _stop(pool: ProcessPoolExecutor) -> None:
