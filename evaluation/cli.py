@@ -20,6 +20,7 @@ def main(argv: list[str]) -> int:
                    help="evaluate in your own SUMO study (a .sumocfg, or an example: fokr, rilsa, grid) instead of our maps")
     p.add_argument("--vehicles", default=None, help="with --study: comma-separated vehicle ids to drive, one drive each")
     p.add_argument("--max-speed", type=float, default=1.5, help="with --study: the car's speed limit (m/s)")
+    p.add_argument("--max-accel", type=float, default=1.5, help="with --study: the car's acceleration and braking (m/s^2)")
     p.add_argument("--size", type=float, default=40.0, help="with --study: side of the window the planner drives (m)")
     args = p.parse_args(argv)
     planners = [s.strip() for s in args.planners.split(",") if s.strip()]
@@ -49,7 +50,7 @@ def _study_main(args, planners: list[str]) -> int:
         make_planner(name)  # an unknown planner is refused before any drive
     budgets = trial_budgets(args.trials, planners)
     vehicles = [v.strip() for v in args.vehicles.split(",") if v.strip()]
-    jobs = [StudyJob(str(Path(args.study).resolve()), v, p, args.seed, args.max_speed, args.size,
+    jobs = [StudyJob(str(Path(args.study).resolve()), v, p, args.seed, args.max_speed, args.max_accel, args.size,
                      tuple(sorted(budgets.get(p, {}).items())))
             for p in planners for v in vehicles]
     rows = run_study_evaluation(jobs, Path(args.out), args.workers, not args.no_progress)

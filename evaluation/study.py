@@ -16,20 +16,22 @@ from .report import STUDY_COLUMNS, STUDY_HEADERS, write_summary
 @dataclass(frozen=True)
 class StudyJob:
     """Vehicle ``vehicle`` of the study ``sumocfg`` driven by ``planner`` (``seed``: SUMO's and
-    the planner's) at ``max_speed`` m/s through a ``size`` m window."""
+    the planner's) at ``max_speed`` m/s and ``max_accel`` m/s^2 through a ``size`` m window."""
 
     sumocfg: str
     vehicle: str
     planner: str
     seed: int = 0
     max_speed: float = 1.5
+    max_accel: float = 1.5
     size: float = 40.0
     planner_config: tuple[tuple[str, float | str], ...] = ()
 
     @property
     def settings(self) -> str:
         extra = "".join(f",{k}={v}" for k, v in self.planner_config)
-        return f"study={Path(self.sumocfg).parent.name},max_speed={self.max_speed:g},size={self.size:g}{extra}"
+        return (f"study={Path(self.sumocfg).parent.name},max_speed={self.max_speed:g},max_accel={self.max_accel:g},"
+                f"size={self.size:g}{extra}")
 
     def key(self) -> tuple:
         return episode_key({"map": self.vehicle, "planner": self.planner, "seed": self.seed, "settings": self.settings})
@@ -46,7 +48,7 @@ def run_study_drive(job: StudyJob) -> dict:
 
     t0 = time.perf_counter()
     row = attach(job.sumocfg, job.vehicle, make_planner(job.planner, **dict(job.planner_config)),
-                 settings=StudySettings(size=job.size), max_speed=job.max_speed, seed=job.seed)
+                 settings=StudySettings(size=job.size), max_speed=job.max_speed, seed=job.seed, max_accel=job.max_accel)
     # The store keys a row by (map, planner, seed, settings); here the "map" of the key is the vehicle.
     return {**row, "study_map": row["map"], "map": job.vehicle, "settings": job.settings, "version": package_version(),
             "planner_config": dict(job.planner_config), "wall_s": time.perf_counter() - t0}

@@ -82,7 +82,7 @@ def _check_vehicle(sumocfg: str | Path, vehicle_id: str) -> None:
 
 def attach(sumocfg: str | Path, vehicle_id: str, planner: str | Planner = "nh-porca", until: float | None = None,
            fcd: str | Path | None = None, settings: StudySettings = StudySettings(), max_speed: float | None = None,
-           seed: int = 0, **planner_config) -> dict:
+           seed: int = 0, max_accel: float | None = None, **planner_config) -> dict:
     """Run the study with ``vehicle_id`` driven by ``planner`` through its window; the drive's
     row (:meth:`LetsDriveController.row`) plus ``arrived`` (SUMO took the vehicle to its
     destination after the hand-back).  ``until``: s of simulated time to stop at."""
@@ -99,7 +99,7 @@ def attach(sumocfg: str | Path, vehicle_id: str, planner: str | Planner = "nh-po
         raise UserError(f"SUMO could not load {sumocfg} ({exc}); run `sumo -c {sumocfg}` to see why") from None
     try:
         controller = LetsDriveController(vehicle_id, planner, libsumo, settings, max_speed=max_speed, seed=seed,
-                                         **planner_config)
+                                         max_accel=max_accel, **planner_config)
         seen, arrived, released_at = False, False, None
         while libsumo.simulation.getMinExpectedNumber() > 0:
             now = libsumo.simulation.getTime()

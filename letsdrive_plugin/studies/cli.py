@@ -22,6 +22,8 @@ def attach_parser() -> ArgumentParser:
     p.add_argument("--center", default=None, metavar="X,Y",
                    help="network coordinates of the window's centre (default: the first junction ahead of the vehicle)")
     p.add_argument("--max-speed", type=float, default=None, help="the car's speed limit (m/s; default the paper's 1.5)")
+    p.add_argument("--max-accel", type=float, default=None,
+                   help="the car's acceleration and braking (m/s^2; default the paper's 1.5)")
     p.add_argument("--max-time", type=float, default=120.0, help="seconds the planner may drive before handing back")
     p.add_argument("--seed", type=int, default=0, help="SUMO's and the planner's seed")
     p.add_argument("--trials", type=int, default=None, help="search planners: trials per decision (reproducible)")
@@ -53,6 +55,7 @@ def main(argv: list[str]) -> int:
     options = planner_options(args.planner, args.trials, args.budget, args.checkpoint)
     planner = make_planner(args.planner, **options)
     fcd = None if args.fcd is None else check_writable(args.fcd).resolve()
-    row = attach(args.sumocfg, args.vehicle, planner, args.until, fcd, settings, args.max_speed, args.seed)
+    row = attach(args.sumocfg, args.vehicle, planner, args.until, fcd, settings, args.max_speed, args.seed,
+                 args.max_accel)
     print(json.dumps({**row, "planner_config": options}))
     return 0

@@ -67,19 +67,20 @@ class StudySettings:
 class LetsDriveController:
     """Drives SUMO vehicle ``vehicle_id`` with ``planner`` (a name or a :class:`Planner`) through
     one window of the network.  ``connection``: ``libsumo`` (default) or a ``traci``
-    connection.  ``vehicle``: our car's size and limits; ``max_speed`` (m/s) overrides its speed
-    limit.  ``seed``: the planner's randomness.  After a drive, :meth:`row` is its JSON row."""
+    connection.  ``vehicle``: our car's size and limits; ``max_speed`` (m/s) and ``max_accel``
+    (m/s^2, the size of Accelerate/Decelerate) override its own (a study's 6 m/s car needs more
+    than the cart's 1.5 m/s^2 to stop within its planners' horizon).  ``seed``: the planner's randomness.  After a drive, :meth:`row` is its JSON row."""
 
     def __init__(self, vehicle_id: str, planner: str | Planner = "nh-porca", connection=None,
                  settings: StudySettings = StudySettings(), vehicle: VehicleParams = VehicleParams(),
-                 max_speed: float | None = None, seed: int = 0, **planner_config):
+                 max_speed: float | None = None, seed: int = 0, max_accel: float | None = None, **planner_config):
         if connection is None:
             import libsumo as connection
         self.conn, self.vid, self.settings, self.seed = connection, vehicle_id, settings, seed
-        if max_speed is not None:
-            if not max_speed > 0:
-                raise UserError(f"max_speed must be positive, got {max_speed}")
-            vehicle = VehicleParams(**{**vehicle.__dict__, "max_speed": float(max_speed)})
+        limits = {k: float(v) for k, v in (("max_speed", max_speed), ("max_accel", max_accel)) if v is not None}
+        if any(not v > 0 for v in limits.values()):
+            raise UserError(f"max_speed and max_accel must be positive, got {limits}")
+        vehicle = VehicleParams(**{**vehicle.__dict__, **limits})
         self.vehicle = vehicle
         self.planner = make_planner(planner, **planner_config) if isinstance(planner, str) else planner
         self.net_file = self._net_file()
@@ -88,8 +89,9 @@ class LetsDriveController:
         self.scenario: Scenario | None = None
         self.stats = DecisionStats()
         self.ped_collisions = self.vehicle_collisions = self.building_collisions = self.red_light_violations = 0
+        self.rear_end_collisions = 0
         self.path_length = 0.0
-        self._contact = (False, False, False)
+        self._contact = (False, False, False, False)
         self._tls: tuple | None = None
 
     def _net_file(self) -> str:
@@ -311,15 +313,25 @@ class LetsDriveController:
         hit_ped = car.v > 1e-3 and len(self.ped_pos) > 0 and len(
             pedestrians_hit(car.x, car.y, car.yaw, veh.front, veh.rear, veh.half_width, self.ped_pos, PERSON_RADIUS)) > 0
         c, s = math.cos(car.yaw), math.sin(car.yaw)
-        ours = Polygon([(car.x + a * c - b * s, car.y + a * s + b * c) for a, b in (
-            (veh.front, veh.half_width), (-veh.rear, veh.half_width), (-veh.rear, -veh.half_width), (veh.front, -veh.half_width))])
-        hit_vehicle = any(ours.intersects(box) for box, _, _ in self._vehicle_boxes())
+
+        def box(back: float, front: float) -> Polygon:
+            return Polygon([(car.x + a * c - b * s, car.y + a * s + b * c) for a, b in (
+                (front, veh.half_width), (back, veh.half_width), (back, -veh.half_width), (front, -veh.half_width))])
+
+        # A vehicle touching only our rear half ran into us (SUMO's followers do not brake for a
+        # car that is placed, not driven, by SUMO): counted apart from the ones we hit.
+        middle = (veh.front - veh.rear) / 2
+        front_half, rear_half = box(middle, veh.front), box(-veh.rear, middle)
+        others = [b for b, _, _ in self._vehicle_boxes()]
+        hit_vehicle = any(front_half.intersects(b) for b in others)
+        hit_from_behind = not hit_vehicle and any(rear_half.intersects(b) for b in others)
         hit_building = hits_building(car.x, car.y, car.yaw, veh.front, veh.rear, veh.half_width, self.scenario.grid)
         before = self._contact
         self.ped_collisions += int(hit_ped and not before[0])
         self.vehicle_collisions += int(hit_vehicle and not before[1])
         self.building_collisions += int(hit_building and not before[2])
-        self._contact = (bool(hit_ped), bool(hit_vehicle), bool(hit_building))
+        self.rear_end_collisions += int(hit_from_behind and not before[3])
+        self._contact = (bool(hit_ped), bool(hit_vehicle), bool(hit_building), bool(hit_from_behind))
 
     def _finish(self, outcome: str, hand_back: bool = True) -> None:
         self.outcome = outcome
@@ -343,7 +355,9 @@ class LetsDriveController:
             "ped_collisions": self.ped_collisions, "building_collisions": self.building_collisions, "time": t,
             "time_to_goal": t if success else None, **self.stats.summary(), "path_length": self.path_length,
             "start_arm": None, "goal_arm": None, "vehicle": self.vid, "vehicle_collisions": self.vehicle_collisions,
+            "rear_end_collisions": self.rear_end_collisions,
             "red_light_violations": self.red_light_violations, "max_speed": self.vehicle.max_speed,
+            "max_accel": self.vehicle.max_accel,
             "step_length": self.dt, "window": [*self.scenario.origin, 2 * self.scenario.half],
         }
 
