@@ -34,10 +34,11 @@ from dataclasses import replace
 
 import numpy as np
 
-from sumo_scenarios.errors import ArgumentParser
+from sumo_scenarios.errors import ArgumentParser, UserError
 
 
-def bench_porca(agents: int, steps: int = 200, repeats: int = 7, map_name: str = "cross-10") -> dict:
+def bench_porca(agents: int, steps: int = 200, repeats: int = 7, map_name: str = "cross-10",
+                vs_rvo2: bool = False) -> dict:
     from sumo_scenarios import load_scenario
 
     from .physics.collision import car_discs
@@ -65,8 +66,48 @@ def bench_porca(agents: int, steps: int = 200, repeats: int = 7, map_name: str =
         times.append((time.perf_counter() - t0) / steps)
     # What the timed steps did: the crowd's mean walking speed after them (m/s).
     speed = float(np.mean(np.hypot(*run[1].T)))
-    return {"agents": agents, "us_per_step": float(np.median(times) * 1e6), "map": map_name, "steps": steps,
-            "mean_speed": speed}
+    out = {"agents": agents, "us_per_step": float(np.median(times) * 1e6), "map": map_name, "steps": steps,
+           "mean_speed": speed}
+    if vs_rvo2:
+        out["rvo2_us_per_step"] = _rvo2_step_us(snapshot, sc, crowd.params, steps, repeats)
+        out["ratio_to_rvo2"] = out["us_per_step"] / out["rvo2_us_per_step"]
+    return out
+
+
+def _rvo2_step_us(snapshot, sc, porca, steps: int, repeats: int) -> float:
+    """RVO2's own C++ step (the ``pyrvo`` wheel) on the same crowd: the pedestrians with their
+    preferred velocities, the car's discs as agents that do not move, the same buildings and
+    neighbour settings; median microseconds of ``do_step`` alone."""
+    try:
+        import pyrvo
+    except ImportError:
+        raise UserError("--vs-rvo2 needs RVO2's Python wheel: pip install pyrvo") from None
+    pos, vel, pref, _, n, disc_pos, _, radii = snapshot[:8]
+    times = []
+    for _ in range(repeats):
+        sim = pyrvo.RVOSimulator()
+        sim.set_time_step(0.1)
+        sim.set_agent_defaults(porca.neighbor_dist, porca.max_neighbors, porca.time_horizon, porca.time_horizon_obst,
+                               porca.radius, porca.max_speed)
+        for i in range(n):
+            a = sim.add_agent(tuple(map(float, pos[i])))
+            sim.set_agent_velocity(a, tuple(map(float, vel[i])))
+        for p, r in zip(disc_pos, radii):
+            a = sim.add_agent(tuple(map(float, p)))
+            sim.set_agent_radius(a, float(r))
+            sim.set_agent_max_speed(a, 0.0)
+        for poly in sc.buildings:
+            sim.add_obstacle([tuple(map(float, v)) for v in np.asarray(poly.exterior.coords)[:-1]])
+        sim.process_obstacles()
+        total = 0.0
+        for _ in range(steps):
+            for i in range(n):
+                sim.set_agent_pref_velocity(i, tuple(map(float, pref[i])))
+            t0 = time.perf_counter()
+            sim.do_step()
+            total += time.perf_counter() - t0
+        times.append(total / steps)
+    return float(np.median(times) * 1e6)
 
 
 def bench_drive(peds: int, mirror: str, drives: int = 3, map_name: str = "cross-10") -> dict:
@@ -300,6 +341,8 @@ def main(argv: list[str]) -> int:
     a = sub.add_parser("porca", help="PORCA crowd step, microseconds per step")
     a.add_argument("--agents", type=int, default=20, help="pedestrians in the crowd")
     a.add_argument("--steps", type=int, default=200, help="steps per timed block (7 blocks)")
+    a.add_argument("--vs-rvo2", action="store_true",
+                   help="time RVO2's own C++ step (pip install pyrvo) on the same crowd in the same run")
     a.add_argument("--json", action="store_true", help="print the result as one JSON line")
     d = sub.add_parser("drive", help="simulated seconds per wall second of NH-PORCA drives")
     d.add_argument("--peds", type=int, default=40, help="pedestrians on the map")
@@ -377,8 +420,10 @@ def main(argv: list[str]) -> int:
     elif args.what == "porca":
         if not 1 <= args.agents <= 2000 or args.steps < 1:
             p.error("--agents must be in [1, 2000] and --steps >= 1")
-        out = bench_porca(args.agents, args.steps)
+        out = bench_porca(args.agents, args.steps, vs_rvo2=args.vs_rvo2)
         text = f"PORCA step, {args.agents} agents: {out['us_per_step']:.1f} us"
+        if args.vs_rvo2:
+            text += f"; RVO2's C++ {out['rvo2_us_per_step']:.1f} us ({out['ratio_to_rvo2']:.2f}x)"
     else:
         if not 0 <= args.peds <= 2000 or args.drives < 1:
             p.error("--peds must be in [0, 2000] and --drives >= 1")

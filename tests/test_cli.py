@@ -83,6 +83,17 @@ def test_bench_porca_json(cli):
     assert bad.returncode == 2 and len(bad.stderr.strip().splitlines()) == 1
 
 
+def test_bench_porca_beside_rvo2(cli):
+    import importlib.util
+
+    proc = cli("bench", "porca", "--agents", "20", "--steps", "20", "--vs-rvo2", "--json")
+    if importlib.util.find_spec("pyrvo") is None:  # the optional [rvo2] extra
+        assert proc.returncode == 2 and "pip install pyrvo" in proc.stderr
+        return
+    out = json.loads(proc.stdout)
+    assert out["rvo2_us_per_step"] > 0 and out["ratio_to_rvo2"] == pytest.approx(out["us_per_step"] / out["rvo2_us_per_step"])
+
+
 def test_bench_nets_json(cli):
     out = json.loads(cli("bench", "nets", "--arch", "tiny", "--json").stdout)
     assert (out["arch"], out["threads"], out["batch"]) == ("tiny", 1, 20)
