@@ -27,9 +27,12 @@ def main(argv: list[str]) -> int:
     if args.study is not None or args.vehicles is not None:
         return _study_main(args, planners)
     jobs = batch_jobs(args, planners, str(Path(args.out) / "trajectories") if args.trajectories else None)
+    from letsdrive_plugin.runs.options import make_executor
+
     from .runner import run_evaluation
 
-    rows = run_evaluation(jobs, args.out, workers=args.workers, progress=not args.no_progress)
+    rows = run_evaluation(jobs, args.out, workers=args.workers, executor=make_executor(args),
+                          progress=not args.no_progress)
     print(f"{len(rows)}/{len(jobs)} drives in {args.out}/episodes.jsonl; table in {args.out}/summary.md", file=sys.stderr)
     return 0 if len(rows) == len(jobs) else 1
 
@@ -53,7 +56,9 @@ def _study_main(args, planners: list[str]) -> int:
     jobs = [StudyJob(str(Path(args.study).resolve()), v, p, args.seed, args.max_speed, args.max_accel, args.size,
                      tuple(sorted(budgets.get(p, {}).items())))
             for p in planners for v in vehicles]
-    rows = run_study_evaluation(jobs, Path(args.out), args.workers, not args.no_progress)
+    from letsdrive_plugin.runs.options import make_executor
+
+    rows = run_study_evaluation(jobs, Path(args.out), args.workers, not args.no_progress, make_executor(args))
     print(f"{len(rows)}/{len(jobs)} drives in {args.out}/episodes.jsonl; table in {args.out}/summary.md", file=sys.stderr)
     return 0 if len(rows) == len(jobs) else 1
 

@@ -54,12 +54,13 @@ def run_study_drive(job: StudyJob) -> dict:
             "planner_config": dict(job.planner_config), "wall_s": time.perf_counter() - t0}
 
 
-def run_study_evaluation(jobs: list[StudyJob], out_dir: Path, workers: int = 1, progress: bool = True) -> list[dict]:
+def run_study_evaluation(jobs: list[StudyJob], out_dir: Path, workers: int = 1, progress: bool = True,
+                         executor=None) -> list[dict]:
     """Run the jobs not yet in ``out_dir/episodes.jsonl`` and rewrite the study's summary."""
     out_dir = Path(out_dir)
     with RunLock(out_dir, "letsdrive evaluate"):
         store = EpisodeStore(out_dir / "episodes.jsonl")
-        rows = run_jobs(jobs, run_study_drive, store, workers, progress=progress)
+        rows = run_jobs(jobs, run_study_drive, store, workers, executor, progress)
         by_window = [{**r, "map": r["study_map"]} for r in store.load().values()]
         write_summary(by_window, out_dir, STUDY_COLUMNS, STUDY_HEADERS)
     return rows

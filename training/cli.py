@@ -23,9 +23,12 @@ def main(argv: list[str]) -> int:
     if args.samples < 1 or not 0 < args.gamma <= 1:
         raise UserError("--samples must be >= 1 and --gamma in (0, 1]")
     jobs = batch_jobs(args, [args.planner], str(Path(args.out)))
+    from letsdrive_plugin.runs.options import make_executor
+
     from .collect import collection_rate, run_collection
 
-    rows = run_collection(jobs, Path(args.out), args.samples, args.gamma, args.workers, progress=not args.no_progress)
+    rows = run_collection(jobs, Path(args.out), args.samples, args.gamma, args.workers, make_executor(args),
+                          progress=not args.no_progress)
     if rows:
         print(json.dumps(collection_rate(rows)))
     print(f"{len(rows)}/{len(jobs)} drives in {args.out}/episodes.jsonl", file=sys.stderr)

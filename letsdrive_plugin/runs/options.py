@@ -24,6 +24,20 @@ def add_batch_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--checkpoint", default=None, metavar="DIR",
                    help="the networks' checkpoint for the LeTS-Drive planners (default: the shipped one)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    p.add_argument("--executor", default="local",
+                   help="local (worker processes here), ray (a local Ray started on demand), or an existing "
+                        "Ray cluster: auto or ray://HOST:PORT (pip install 'letsdrive[ray]')")
+
+
+def make_executor(args: argparse.Namespace):
+    """The executor ``--executor`` names (None: the runner's local pool of ``--workers``)."""
+    if args.executor == "local":
+        return None
+    if args.executor != "ray" and args.executor != "auto" and not args.executor.startswith("ray://"):
+        raise UserError(f"--executor must be local, ray, auto or ray://HOST:PORT, got {args.executor!r}")
+    from .ray_executor import RayExecutor
+
+    return RayExecutor(None if args.executor == "ray" else args.executor, workers=args.workers)
 
 
 def checkpoint_configs(checkpoint: str | None, planners: list[str]) -> dict[str, dict]:
