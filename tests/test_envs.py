@@ -165,3 +165,24 @@ def test_env_runs_at_other_simulation_steps(hz):
         assert not (term or trunc)
     assert info["time"] == pytest.approx(n * 0.2) == env.world.mirror.time - 1.0 / hz  # SUMO: one insertion step
     env.close()
+
+
+def test_highway_envs_own_observation_types_observe_our_crowd():
+    pytest.importorskip("highway_env")
+    import gymnasium as gym
+
+    kin = {"type": "Kinematics", "vehicles_count": 6, "features": ["presence", "x", "y"], "absolute": True,
+           "normalize": False, "see_behind": True}
+    env = gym.make("letsdrive/Map-v0", config={"mirror": "none", "observation": {"type": "Highway", "observation": kin}})
+    obs, _ = env.reset(seed=3)
+    world = env.unwrapped.world
+    assert env.observation_space.contains(obs) and obs[:, 0].sum() == 6
+    # Every observed walker is one of our pedestrians, where our crowd has it.
+    dist = np.hypot(*(obs[1:, None, 1:] - world.crowd.pos[None]).transpose(2, 0, 1))
+    assert np.all(dist.min(axis=1) < 1e-3)
+    grid = {"type": "OccupancyGrid", "grid_size": [[-20, 20], [-20, 20]], "grid_step": [2, 2], "features": ["presence"]}
+    env = gym.make("letsdrive/Map-v0", config={"mirror": "none", "observation": {"type": "Highway", "observation": grid}})
+    obs, _ = env.reset(seed=3)
+    assert obs.shape == (1, 20, 20) and 5 <= obs.sum() <= 30  # the 30 pedestrians, some sharing cells
+    with pytest.raises(ValueError, match="has no option"):
+        gym.make("letsdrive/Map-v0", config={"observation": {"type": "Highway", "cells": 3}})

@@ -4,9 +4,12 @@
 - ``HistoryImage``: the networks' input, (9, 32, 32) float32 in [0, 1] (:mod:`..features.raster`).
 - ``Kinematics``: a (2 + N, F) float32 table: row 0 the car, row 1 its goal, then the N
   nearest pedestrians, with features from ``presence, x, y, vx, vy, cos_h, sin_h``.
+- ``Highway``: any of highway-env's own observation types over a view of our world
+  (:mod:`.highway`, the ``[highway]`` extra).
 
-Why our own classes: highway-env's observation module imports pandas and pygame, and its
-classes read ``env.road`` / ``env.vehicle`` objects that a crowd without lanes does not have.
+Why our own classes beside highway-env's: its observation module imports pandas and pygame, and
+its classes read ``env.road`` / ``env.vehicle`` objects that a crowd without lanes does not have
+(the ``Highway`` type builds them per observation, which costs what the table below says).
 We keep its interface (``space()``, ``observe()``, constructed with the env and the config's
 other keys), so code written against highway-env's observation types reads the same.
 """
@@ -107,4 +110,8 @@ OBSERVATIONS = {"HistoryImage": HistoryImageObservation, "Kinematics": Kinematic
 
 
 def observation_factory(env, config: dict) -> ObservationType:
+    if config.get("type") == "Highway":  # highway-env's own types (.highway), only when asked for
+        from .highway import HighwayObservation
+
+        return build({"Highway": HighwayObservation}, "observation", env, config)
     return build(OBSERVATIONS, "observation", env, config)
