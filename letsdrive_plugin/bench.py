@@ -148,12 +148,13 @@ def bench_memory(drives: int, every: int = 100, map_names: tuple[str, ...] = ("c
 
 
 def bench_planner(planner: str, scenarios: int, motion: str, seconds: float = 15.0, peds: int = 20,
-                  map_name: str = "cross-10") -> dict:
-    from .planners import make_planner
+                  map_name: str = "cross-10", checkpoint: str | None = None) -> dict:
+    from .planners import make_planner, planner_options
     from .sim.crowd import CrowdConfig
     from .sim.drive import DriveConfig, run_drive
 
-    inner = make_planner(planner, scenarios=scenarios, motion_model=motion)
+    inner = make_planner(planner, scenarios=scenarios, motion_model=motion,
+                         **planner_options(planner, checkpoint=checkpoint))
     trials: list[int] = []
     walls: list[float] = []
     act = inner.act
@@ -350,7 +351,9 @@ def main(argv: list[str]) -> int:
     d.add_argument("--drives", type=int, default=3, help="60 s drives to time")
     d.add_argument("--json", action="store_true", help="print the result as one JSON line")
     pl = sub.add_parser("planner", help="POMDP planner decision speed")
-    pl.add_argument("--planner", default="decoupled-pomdp", choices=("decoupled-pomdp", "joint-pomdp"), help="the POMDP planner")
+    pl.add_argument("--planner", default="decoupled-pomdp", choices=("decoupled-pomdp", "joint-pomdp", "lets-drive"),
+                    help="the search planner")
+    pl.add_argument("--checkpoint", default=None, metavar="DIR", help="lets-drive: the networks (default: the shipped ones)")
     pl.add_argument("--scenarios", type=int, default=20, help="K, the scenarios of each search")
     pl.add_argument("--motion", default="porca", choices=("goal", "porca"), help="how pedestrians move in the tree")
     pl.add_argument("--seconds", type=float, default=15.0, help="simulated seconds of the timed drive")
@@ -404,7 +407,7 @@ def main(argv: list[str]) -> int:
     elif args.what == "planner":
         if args.scenarios < 1 or args.seconds <= 0:
             p.error("--scenarios must be >= 1 and --seconds > 0")
-        out = bench_planner(args.planner, args.scenarios, args.motion, args.seconds)
+        out = bench_planner(args.planner, args.scenarios, args.motion, args.seconds, checkpoint=args.checkpoint)
         text = (f"{args.planner} K={args.scenarios} {args.motion}: {out['decisions_per_s']:.1f} decisions/s, "
                 f"{out['trials_per_decision']:.0f} trials/decision, p95 {out['decision_wall_p95_s']:.3f} s")
     elif args.what == "hybrid-astar":
