@@ -266,12 +266,15 @@ class LetsDriveController:
         return [(x + d * nx, y + d * ny, 0.0, 0.0) for d in STOP_LINE_POINTS]
 
     def _count_red_light(self) -> None:
-        """A light left behind while its last state was red is a red-light violation."""
+        """A light left behind while it was red, with the car at its stop line, is a red-light
+        violation.  (A light can also drop out of SUMO's list when ``moveToXY`` maps the car onto
+        another lane of its route far from the line; that is not a violation.)"""
         light = self._next_light()
         key = None if light is None else light[:2]
-        if self._tls is not None and key != self._tls[0] and self._tls[1] in "rR":
-            self.red_light_violations += 1
-        self._tls = None if light is None else (key, light[3])
+        if self._tls is not None and key != self._tls[0]:
+            _, state, dist = self._tls
+            self.red_light_violations += int(state in "rR" and dist <= 2.0 + self.car.v * self.dt)
+        self._tls = None if light is None else (key, light[3], light[2])
 
     def _drive_one_step(self) -> None:
         now = self.conn.simulation.getTime()
