@@ -64,20 +64,24 @@ class LocalPoolExecutor:
         tries = {id(j): 0 for j in pending}
         ctx = mp.get_context("spawn")
         while pending:
-            # Workers are born ignoring Ctrl-C (an ignored signal stays ignored across exec, and
-            # Python then installs no handler): the runner stops them itself, so an interrupt
-            # prints one line, not a traceback per worker starting up.
-            handler = signal.signal(signal.SIGINT, signal.SIG_IGN)
+            # Workers are born with Ctrl-C blocked (the signal mask survives fork and exec): the
+            # runner stops them itself, so an interrupt prints one line, not a traceback per
+            # worker starting up.  Blocked, not ignored, in the runner too: a Ctrl-C that comes
+            # while the workers spawn is held back and arrives when the mask is restored below,
+            # inside the ``try`` that stops the pool (ignoring it lost it: the run went on).
+            blocked = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
             try:
                 pool = ProcessPoolExecutor(self.workers, mp_context=ctx, initializer=_die_with_parent,
                                            initargs=(os.getpid(),))
                 futures = {pool.submit(_call, fn, j): j for j in pending}
-            finally:
-                signal.signal(signal.SIGINT, handler)
+            except BaseException:
+                signal.pthread_sigmask(signal.SIG_SETMASK, blocked)
+                raise
             with pool:
                 broken = False
                 running: set = set()
                 try:
+                    signal.pthread_sigmask(signal.SIG_SETMASK, blocked)
                     while futures and not broken:
                         running = {f for f in futures if f.running()} or running
                         done, _ = wait(futures, return_when=FIRST_COMPLETED)
