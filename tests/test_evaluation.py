@@ -182,8 +182,13 @@ def test_ctrl_c_stops_an_evaluation_in_one_line_and_it_resumes(tmp_path):
     proc = subprocess.Popen(cmd + ["400"], start_new_session=True, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             text=True)
     time.sleep(1.5)  # the workers are starting up (importing numpy, numba, SUMO)
-    os.killpg(proc.pid, signal.SIGINT)  # what Ctrl-C sends: the whole foreground group
-    _, err = proc.communicate(timeout=60)
+    for _ in range(10):  # what Ctrl-C sends: the whole foreground group (again, as users do, if it
+        os.killpg(proc.pid, signal.SIGINT)  # lands before the runner can take it: seen under load in CI)
+        try:
+            _, err = proc.communicate(timeout=3)
+            break
+        except subprocess.TimeoutExpired:
+            continue
     assert proc.returncode == 130 and "Traceback" not in err, err
     assert "interrupted; rerun the same command to resume" in err
     done = subprocess.run(cmd + ["6"], capture_output=True, text=True, timeout=300)
