@@ -179,16 +179,13 @@ def test_ctrl_c_stops_an_evaluation_in_one_line_and_it_resumes(tmp_path):
     out = tmp_path / "run"
     cmd = [sys.executable, "-m", "letsdrive_plugin.cli", "evaluate", "--maps", "cross-10", "--workers", "2",
            "--max-time", "60", "--mirror", "none", "--no-progress", "--out", str(out), "--episodes"]
+    # A terminal's foreground command takes SIGINT; a test run started in the background of a
+    # non-interactive shell (as CI may be) inherits SIGINT ignored, so give the command the default.
     proc = subprocess.Popen(cmd + ["400"], start_new_session=True, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True)
+                            text=True, preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     time.sleep(1.5)  # the workers are starting up (importing numpy, numba, SUMO)
-    for _ in range(10):  # what Ctrl-C sends: the whole foreground group (again, as users do, if it
-        os.killpg(proc.pid, signal.SIGINT)  # lands before the runner can take it: seen under load in CI)
-        try:
-            _, err = proc.communicate(timeout=3)
-            break
-        except subprocess.TimeoutExpired:
-            continue
+    os.killpg(proc.pid, signal.SIGINT)  # what Ctrl-C sends: the whole foreground group
+    _, err = proc.communicate(timeout=60)
     assert proc.returncode == 130 and "Traceback" not in err, err
     assert "interrupted; rerun the same command to resume" in err
     done = subprocess.run(cmd + ["6"], capture_output=True, text=True, timeout=300)

@@ -64,19 +64,23 @@ class LocalPoolExecutor:
         tries = {id(j): 0 for j in pending}
         ctx = mp.get_context("spawn")
         while pending:
-            # Workers are born with Ctrl-C blocked (the signal mask survives fork and exec): the
-            # runner stops them itself, so an interrupt prints one line, not a traceback per
-            # worker starting up.  Blocked, not ignored, in the runner too: a Ctrl-C that comes
-            # while the workers spawn is held back and arrives when the mask is restored below,
-            # inside the ``try`` that stops the pool (ignoring it lost it: the run went on).
+            # Workers are born ignoring Ctrl-C (an ignored signal stays ignored across exec, and
+            # Python then installs no handler): the runner stops them itself, so an interrupt
+            # prints one line, not a traceback per worker starting up.  The runner also blocks it
+            # meanwhile, so that a Ctrl-C coming while the workers spawn is held back (a blocked
+            # signal is never discarded as ignored) and arrives, once its handler is back and the
+            # mask restored, inside the ``try`` below that stops the pool.
             blocked = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+            handler = signal.signal(signal.SIGINT, signal.SIG_IGN)
             try:
                 pool = ProcessPoolExecutor(self.workers, mp_context=ctx, initializer=_die_with_parent,
                                            initargs=(os.getpid(),))
                 futures = {pool.submit(_call, fn, j): j for j in pending}
             except BaseException:
+                signal.signal(signal.SIGINT, handler)
                 signal.pthread_sigmask(signal.SIG_SETMASK, blocked)
                 raise
+            signal.signal(signal.SIGINT, handler)
             with pool:
                 broken = False
                 running: set = set()
