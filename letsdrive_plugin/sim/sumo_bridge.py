@@ -42,6 +42,11 @@ def navigational_angle(yaw: float) -> float:
     return (90.0 - math.degrees(yaw)) % 360.0
 
 
+def yaw_of(angle: float) -> float:
+    """The yaw (rad, CCW from east) of SUMO's navigational ``angle`` (deg, 0 = north, clockwise)."""
+    return math.radians(90.0 - angle)
+
+
 def front_bumper(x: float, y: float, yaw: float, front: float) -> tuple[float, float]:
     """The front-bumper centre of a car whose rear axle is at (x, y)."""
     return x + front * math.cos(yaw), y + front * math.sin(yaw)

@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from shapely.geometry import Polygon
@@ -38,7 +38,7 @@ from ..physics.collision import hits_building, pedestrians_hit
 from ..physics.vehicle import CarState, VehicleParams
 from ..planners import Observation, Planner, Task, make_planner
 from ..sim.drive import DecisionStats, peds_near
-from ..sim.sumo_bridge import front_bumper, navigational_angle
+from ..sim.sumo_bridge import front_bumper, navigational_angle, yaw_of
 from .route import resample, route_polyline
 
 WAITING, DRIVING, RELEASED = "waiting", "driving", "released"
@@ -47,14 +47,12 @@ TAKEOVER_INSET = 3.0  # m inside the window's edge before the controller takes t
 SEE_VEHICLES = 30.0  # m; other vehicles within this range of the car are seen
 STOP_LINE_POINTS = np.linspace(-1.5, 1.5, 7)  # m across the lane: a red light's standing agents
 PERSON_RADIUS = 0.25  # m, as the crowd's
-MOVING_PERSON_CALLS = ("moveTo", "moveToXY", "setSpeed", "remove", "appendWalkingStage", "replaceStage",
-                       "removeStages", "rerouteTraveltime", "add")  # what the controller must never call
 
 
 @dataclass(frozen=True)
 class StudySettings:
     """size: m, the window's side.  center: network (x, y) of the window's centre (default: the
-    first junction ahead of the vehicle when it departs).  max_time: s the controller may drive
+    junction on the vehicle's route ahead with the most pedestrian crossings).  max_time: s the controller may drive
     before it hands back.  goal_tolerance: m.  vclass: the ego's SUMO class (its drivable lanes)."""
 
     size: float = 40.0
@@ -80,8 +78,7 @@ class LetsDriveController:
         limits = {k: float(v) for k, v in (("max_speed", max_speed), ("max_accel", max_accel)) if v is not None}
         if any(not v > 0 for v in limits.values()):
             raise UserError(f"max_speed and max_accel must be positive, got {limits}")
-        vehicle = VehicleParams(**{**vehicle.__dict__, **limits})
-        self.vehicle = vehicle
+        self.vehicle = replace(vehicle, **limits)
         self.planner = make_planner(planner, **planner_config) if isinstance(planner, str) else planner
         self.net_file = self._net_file()
         self.status = WAITING
@@ -125,7 +122,7 @@ class LetsDriveController:
     def _sumo_pose(self) -> tuple[float, float, float, float]:
         """The vehicle's rear axle (x, y) in window coordinates, yaw (rad) and speed (m/s)."""
         fx, fy = self.conn.vehicle.getPosition(self.vid)
-        yaw = math.radians(90.0 - self.conn.vehicle.getAngle(self.vid))
+        yaw = yaw_of(self.conn.vehicle.getAngle(self.vid))
         ox, oy = self.scenario.origin
         front = self.vehicle.front
         return fx - ox - front * math.cos(yaw), fy - oy - front * math.sin(yaw), yaw, self.conn.vehicle.getSpeed(self.vid)
@@ -187,7 +184,9 @@ class LetsDriveController:
         return path[:end] if end >= 4 else None
 
     # --- driving ----------------------------------------------------------------------------
-    def _observe(self, now: float) -> Observation:
+    def _observe(self, now: float, vehicles: list, light: tuple | None) -> Observation:
+        """What the planner sees at ``now``; ``vehicles`` and ``light`` are this step's
+        (:meth:`_vehicle_boxes`, :meth:`_next_light`)."""
         conn, (ox, oy), h = self.conn, self.scenario.origin, self.scenario.half
         ids, pos, vel = [], [], []
         for pid in conn.person.getIDList():
@@ -195,12 +194,12 @@ class LetsDriveController:
             px, py = px - ox, py - oy
             if abs(px) > h or abs(py) > h:
                 continue
-            speed, angle = conn.person.getSpeed(pid), math.radians(conn.person.getAngle(pid))
+            speed, yaw = conn.person.getSpeed(pid), yaw_of(conn.person.getAngle(pid))
             ids.append(pid)
             pos.append((px, py))
-            vel.append((speed * math.sin(angle), speed * math.cos(angle)))
+            vel.append((speed * math.cos(yaw), speed * math.sin(yaw)))
         self.ped_pos = np.asarray(pos, float).reshape(-1, 2)
-        others = self._vehicle_points() + self._stop_line()
+        others = _outline_points(vehicles) + self._stop_line(light)
         return Observation(now - self.start_time, self.car.as_array(), self.ped_pos,
                            np.asarray(vel, float).reshape(-1, 2), self.goal.copy(), np.asarray(ids),
                            np.asarray(others, float).reshape(-1, 4))
@@ -216,23 +215,13 @@ class LetsDriveController:
             fx, fy = fx - ox, fy - oy
             if math.hypot(fx - self.car.x, fy - self.car.y) > SEE_VEHICLES:
                 continue
-            yaw = math.radians(90.0 - conn.vehicle.getAngle(other))
+            yaw = yaw_of(conn.vehicle.getAngle(other))
             length, half_w, speed = conn.vehicle.getLength(other), conn.vehicle.getWidth(other) / 2, conn.vehicle.getSpeed(other)
             c, s = math.cos(yaw), math.sin(yaw)
             corners = [(fx - a * c - b * s, fy - a * s + b * c) for a, b in ((0, half_w), (length, half_w),
                                                                           (length, -half_w), (0, -half_w))]
             out.append((Polygon(corners), speed * c, speed * s))
         return out
-
-    def _vehicle_points(self) -> list[tuple[float, float, float, float]]:
-        """Each nearby vehicle as its corners and the middles of its ends, moving at its velocity."""
-        points = []
-        for box, vx, vy in self._vehicle_boxes():
-            ring = list(box.exterior.coords)[:4]
-            mids = [((ring[0][0] + ring[3][0]) / 2, (ring[0][1] + ring[3][1]) / 2),
-                    ((ring[1][0] + ring[2][0]) / 2, (ring[1][1] + ring[2][1]) / 2)]
-            points += [(x, y, vx, vy) for x, y in ring + mids]
-        return points
 
     def _next_light(self) -> tuple | None:
         lights = self.conn.vehicle.getNextTLS(self.vid)
@@ -246,10 +235,9 @@ class LetsDriveController:
         stopping for it, keeps the vehicle until it has stopped or the light has changed."""
         return light is not None and light[3] in "rRuyY" and light[2] < self._braking_distance(v)
 
-    def _stop_line(self) -> list[tuple[float, float, float, float]]:
-        """A red (or a yellow the car can still stop for) light ahead as standing agents across
-        the path at the stop line."""
-        light = self._next_light()
+    def _stop_line(self, light: tuple | None) -> list[tuple[float, float, float, float]]:
+        """A red (or a yellow the car can still stop for) ``light`` ahead as standing agents
+        across the path at the stop line."""
         if light is None:
             return []
         _, _, dist, state = light
@@ -265,11 +253,10 @@ class LetsDriveController:
         nx, ny = -math.sin(yaw), math.cos(yaw)
         return [(x + d * nx, y + d * ny, 0.0, 0.0) for d in STOP_LINE_POINTS]
 
-    def _count_red_light(self) -> None:
+    def _count_red_light(self, light: tuple | None) -> None:
         """A light left behind while it was red, with the car at its stop line, is a red-light
         violation.  (A light can also drop out of SUMO's list when ``moveToXY`` maps the car onto
         another lane of its route far from the line; that is not a violation.)"""
-        light = self._next_light()
         key = None if light is None else light[:2]
         if self._tls is not None and key != self._tls[0]:
             _, state, dist = self._tls
@@ -279,7 +266,9 @@ class LetsDriveController:
     def _drive_one_step(self) -> None:
         now = self.conn.simulation.getTime()
         car, veh = self.car, self.vehicle
-        obs = self._observe(now)
+        # SUMO's state does not change within the step: read the other vehicles and the light once.
+        vehicles, light = self._vehicle_boxes(), self._next_light()
+        obs = self._observe(now, vehicles, light)
         if now + 1e-9 >= self.next_decision:
             t0 = time.perf_counter()
             self.command = self.planner.act(obs)
@@ -289,8 +278,8 @@ class LetsDriveController:
         x0, y0 = car.x, car.y
         car.step(self.command.steer, self.command.accel, self.dt, veh)
         self.path_length += math.hypot(car.x - x0, car.y - y0)
-        self._count_contacts()
-        self._count_red_light()
+        self._count_contacts(vehicles)
+        self._count_red_light(light)
         fx, fy = front_bumper(car.x, car.y, car.yaw, veh.front)
         ox, oy = self.scenario.origin
         self.conn.vehicle.moveToXY(self.vid, "", -1, fx + ox, fy + oy, angle=navigational_angle(car.yaw), keepRoute=3)
@@ -311,7 +300,7 @@ class LetsDriveController:
         tol = self.settings.goal_tolerance
         return math.hypot(dx, dy) <= tol or (along >= 0 and abs(across) <= tol + 1.5)
 
-    def _count_contacts(self) -> None:
+    def _count_contacts(self, vehicles: list) -> None:
         car, veh = self.car, self.vehicle
         hit_ped = car.v > 1e-3 and len(self.ped_pos) > 0 and len(
             pedestrians_hit(car.x, car.y, car.yaw, veh.front, veh.rear, veh.half_width, self.ped_pos, PERSON_RADIUS)) > 0
@@ -325,7 +314,7 @@ class LetsDriveController:
         # car that is placed, not driven, by SUMO): counted apart from the ones we hit.
         middle = (veh.front - veh.rear) / 2
         front_half, rear_half = box(middle, veh.front), box(-veh.rear, middle)
-        others = [b for b, _, _ in self._vehicle_boxes()]
+        others = [b for b, _, _ in vehicles]
         hit_vehicle = any(front_half.intersects(b) for b in others)
         hit_from_behind = not hit_vehicle and any(rear_half.intersects(b) for b in others)
         hit_building = hits_building(car.x, car.y, car.yaw, veh.front, veh.rear, veh.half_width, self.scenario.grid)
@@ -365,4 +354,16 @@ class LetsDriveController:
         }
 
 
-__all__ = ["DRIVING", "LetsDriveController", "MOVING_PERSON_CALLS", "RELEASED", "StudySettings", "WAITING"]
+def _outline_points(vehicles: list) -> list[tuple[float, float, float, float]]:
+    """Each vehicle (footprint, vx, vy) as its corners and the middles of its ends, moving at its
+    velocity."""
+    points = []
+    for box, vx, vy in vehicles:
+        ring = list(box.exterior.coords)[:4]
+        mids = [((ring[0][0] + ring[3][0]) / 2, (ring[0][1] + ring[3][1]) / 2),
+                ((ring[1][0] + ring[2][0]) / 2, (ring[1][1] + ring[2][1]) / 2)]
+        points += [(x, y, vx, vy) for x, y in ring + mids]
+    return points
+
+
+__all__ = ["DRIVING", "LetsDriveController", "RELEASED", "StudySettings", "WAITING"]
