@@ -112,12 +112,37 @@ def world_to_cell(sc: Scenario, x: float, y: float) -> tuple[int, int]:
     return r, c
 
 
+@lru_cache(maxsize=8)
+def read_net(net_file: str | Path) -> sumolib.net.Net:
+    """The network with internal lanes, crossings and walkingareas; one clear error if it cannot
+    be read."""
+    path = Path(net_file)
+    if not path.is_file():
+        raise NetworkError(f"no SUMO network at {path}")
+    try:
+        return sumolib.net.readNet(str(path), withInternal=True, withPedestrianConnections=True)
+    except Exception as exc:  # sumolib raises bare SAX/Value errors on broken files
+        raise NetworkError(f"cannot read SUMO network {path}: {exc}") from None
+
+
+def lane_polygon(lane, origin: tuple[float, float] = (0.0, 0.0)) -> Polygon | None:
+    """A lane's surface (its shape widened to its width), shifted by ``-origin``; None for a
+    lane without two shape points."""
+    shape = [(x - origin[0], y - origin[1]) for x, y, *_ in lane.getShape()]
+    if len(shape) < 2:
+        return None
+    return LineString(shape).buffer(lane.getWidth() / 2, cap_style="flat", join_style="mitre")
+
+
+def close_slivers(surface: shapely.Geometry) -> shapely.Geometry:
+    """A morphological closing: heals the slivers netconvert leaves between lane polygons and
+    junction shapes (visible on curved arms); it rounds concave road corners by 0.25 m."""
+    return surface.buffer(0.25, join_style="round").buffer(-0.25, join_style="round")
+
+
 def road_surface(net_file: Path, spec: MapSpec) -> shapely.Geometry:
     """Union of lane polygons and junction shapes of a SUMO net, clipped to the map square."""
-    try:
-        net = sumolib.net.readNet(str(net_file), withInternal=True)
-    except Exception as exc:  # sumolib raises bare SAX/Value errors on broken files
-        raise NetworkError(f"cannot read SUMO network {net_file}: {exc}") from None
+    net = read_net(net_file)
     pieces = []
     for edge in net.getEdges(withInternal=True):
         if edge.getFunction() == "walkingarea":
@@ -125,19 +150,14 @@ def road_surface(net_file: Path, spec: MapSpec) -> shapely.Geometry:
                 f"{net_file} has walkingareas; person.moveToXY onto them crashes SUMO 1.28 "
                 "(sumo#17257): build it without sidewalks/crossings/walkingareas"
             )
-        for lane in edge.getLanes():
-            shape = lane.getShape()
-            if len(shape) >= 2:
-                pieces.append(LineString(shape).buffer(lane.getWidth() / 2, cap_style="flat", join_style="mitre"))
+        pieces += [poly for poly in map(lane_polygon, edge.getLanes()) if poly is not None]
     for node in net.getNodes():
         if len(node.getShape()) >= 3:
             pieces.append(Polygon(node.getShape()).buffer(0))
     if not pieces:
         raise NetworkError(f"SUMO network {net_file} has no lanes")
     h = spec.half
-    # A morphological closing heals the slivers netconvert leaves between lane polygons and
-    # the junction shape (visible on curved arms); it rounds concave road corners by 0.25 m.
-    road = unary_union(pieces).buffer(0.25, join_style="round").buffer(-0.25, join_style="round")
+    road = close_slivers(unary_union(pieces))
     road = unary_union([
         Polygon(p.exterior, [r for r in p.interiors if Polygon(r).area > 2.0])
         for p in getattr(road, "geoms", [road])

@@ -27,24 +27,11 @@ from shapely.geometry import LineString, Point, Polygon, box
 from shapely.ops import unary_union
 
 from .errors import NetworkError
-from .scenario import Scenario, buildings_of, clearance_of, roadmap_over
+from .scenario import Scenario, buildings_of, clearance_of, close_slivers, lane_polygon, read_net, roadmap_over
 
 GOAL_INSET = 0.5  # m inside the window's edge for a pedestrian goal
 EGO_INSET = 4.0  # m inside the window's edge for an ego start or goal
 SIDEWALK_NODE_SPACING = 8.0  # m between roadmap nodes along a sidewalk
-
-
-@lru_cache(maxsize=8)
-def read_net(net_file: str | Path) -> sumolib.net.Net:
-    """The network with internal lanes, crossings and walkingareas; one clear error if it cannot
-    be read."""
-    path = Path(net_file)
-    if not path.is_file():
-        raise NetworkError(f"no SUMO network at {path}")
-    try:
-        return sumolib.net.readNet(str(path), withInternal=True, withPedestrianConnections=True)
-    except Exception as exc:  # sumolib raises bare SAX/Value errors on broken files
-        raise NetworkError(f"cannot read SUMO network {path}: {exc}") from None
 
 
 def crossings_per_junction(net: sumolib.net.Net) -> dict[str, int]:
@@ -70,11 +57,9 @@ def busiest_crossing(net: sumolib.net.Net) -> tuple[float, float]:
     return tuple(float(v) for v in best.getCoord()[:2])
 
 
-def _lane_polygon(lane, dx: float, dy: float):
-    shape = [(x - dx, y - dy) for x, y, *_ in lane.getShape()]
-    if len(shape) < 2:
-        return None
-    return LineString(shape).buffer(lane.getWidth() / 2, cap_style="flat", join_style="mitre")
+def _local(points, center: tuple[float, float]) -> list[tuple[float, float]]:
+    """Network points (x, y[, z]) in window coordinates (``center`` at the origin)."""
+    return [(x - center[0], y - center[1]) for x, y, *_ in points]
 
 
 def surfaces(net: sumolib.net.Net, center: tuple[float, float], half: float, vclass: str = "passenger"):
@@ -92,9 +77,9 @@ def surfaces(net: sumolib.net.Net, center: tuple[float, float], half: float, vcl
                 continue
             if function == "walkingarea":
                 if len(shape) >= 3:
-                    walkingareas.append(Polygon([(x - cx, y - cy) for x, y, *_ in shape]).buffer(0))
+                    walkingareas.append(Polygon(_local(shape, center)).buffer(0))
                 continue
-            poly = _lane_polygon(lane, cx, cy)
+            poly = lane_polygon(lane, center)
             if poly is None:
                 continue
             if function == "crossing" or lane.allows("pedestrian"):
@@ -105,7 +90,7 @@ def surfaces(net: sumolib.net.Net, center: tuple[float, float], half: float, vcl
     for node in net.getNodes():
         shape = node.getShape()
         if len(shape) >= 3:
-            poly = Polygon([(x - cx, y - cy) for x, y, *_ in shape]).buffer(0)
+            poly = Polygon(_local(shape, center)).buffer(0)
             if poly.intersects(window):
                 junctions.append(poly)
     walk_area = unary_union(walk + walkingareas)
@@ -125,7 +110,6 @@ def _edge_points(surface, half: float, inset: float) -> list[tuple[float, float]
 def _ego_ends(net, center, half: float, vclass: str) -> tuple[list, list]:
     """Where the centre lines of drivable edges cross the ring ``EGO_INSET`` inside the window:
     starts (x, y, yaw) of edges entering it and goals (x, y) of edges leaving it."""
-    cx, cy = center
     h = half - EGO_INSET
     inner = box(-h, -h, h, h)
     starts, goals = [], []
@@ -133,7 +117,7 @@ def _ego_ends(net, center, half: float, vclass: str) -> tuple[list, list]:
         lanes = [lane for lane in edge.getLanes() if lane.allows(vclass)]
         if not lanes:
             continue
-        shape = [(x - cx, y - cy) for x, y, *_ in lanes[len(lanes) // 2].getShape()]
+        shape = _local(lanes[len(lanes) // 2].getShape(), center)
         line = LineString(shape)
         if len(shape) < 2 or not line.intersects(inner.exterior):
             continue
@@ -153,15 +137,12 @@ def _ego_ends(net, center, half: float, vclass: str) -> tuple[list, list]:
 
 def _roadmap_nodes(net, center, half: float, walkable) -> list[tuple[float, float]]:
     """Junction centres, crossing midpoints, walkingarea centres and sidewalk points inside the window."""
-    cx, cy = center
-    inside = box(-half, -half, half, half)
-    nodes = []
-    for node in net.getNodes():
-        nodes.append((node.getCoord()[0] - cx, node.getCoord()[1] - cy))
+    inside, near_walkways = box(-half, -half, half, half), walkable.buffer(0.3)
+    nodes = _local((node.getCoord() for node in net.getNodes()), center)
     for edge in net.getEdges(withInternal=True):
         function = edge.getFunction()
         for lane in edge.getLanes():
-            shape = [(x - cx, y - cy) for x, y, *_ in lane.getShape()]
+            shape = _local(lane.getShape(), center)
             if len(shape) < 2:
                 continue
             line = LineString(shape)
@@ -174,7 +155,7 @@ def _roadmap_nodes(net, center, half: float, walkable) -> list[tuple[float, floa
             elif function == "" and lane.allows("pedestrian") and not lane.allows("passenger"):
                 n = max(int(line.length / SIDEWALK_NODE_SPACING), 1)
                 nodes += [tuple(line.interpolate(k / n, normalized=True).coords[0]) for k in range(n + 1)]
-    return [p for p in nodes if inside.contains(Point(p)) and walkable.buffer(0.3).contains(Point(p))]
+    return [p for p in nodes if inside.contains(Point(p)) and near_walkways.contains(Point(p))]
 
 
 @lru_cache(maxsize=16)
@@ -192,9 +173,7 @@ def scenario_from_net(net_file: str | Path, center: tuple[float, float] | None =
     if drivable.area < 1.0:
         raise NetworkError(f"no lane for vClass {vclass} in the {size:g} m window around "
                            f"({center[0]:.1f}, {center[1]:.1f}) of {net_file}")
-    road = unary_union([drivable, walkable])
-    # Heal the slivers between lane polygons as the generated maps do.
-    road = road.buffer(0.25, join_style="round").buffer(-0.25, join_style="round").intersection(box(-half, -half, half, half))
+    road = close_slivers(unary_union([drivable, walkable])).intersection(box(-half, -half, half, half))
     goals = _edge_points(walkable if walkable.area > 1.0 else road, half, GOAL_INSET)
     starts, ego_goals = _ego_ends(net, center, half, vclass)
     clearance = clearance_of(road, half)
