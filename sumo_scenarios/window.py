@@ -27,7 +27,15 @@ from shapely.geometry import LineString, Point, Polygon, box
 from shapely.ops import unary_union
 
 from .errors import NetworkError
-from .scenario import Scenario, buildings_of, clearance_of, close_slivers, lane_polygon, read_net, roadmap_over
+from .scenario import (
+    Scenario,
+    buildings_of,
+    clearance_of,
+    close_slivers,
+    lane_polygon,
+    read_net,
+    roadmap_over,
+)
 
 GOAL_INSET = 0.5  # m inside the window's edge for a pedestrian goal
 EGO_INSET = 4.0  # m inside the window's edge for an ego start or goal
