@@ -38,26 +38,22 @@ def main(argv: list[str]) -> int:
 
 
 def _study_main(args, planners: list[str]) -> int:
-    from letsdrive_plugin.planners import make_planner
-    from letsdrive_plugin.runs.options import trial_budgets
+    from letsdrive_plugin.runs.options import make_executor, planner_configs
+    from letsdrive_plugin.studies.attach import resolve_study
     from sumo_scenarios import UserError
 
     from .study import StudyJob, run_study_evaluation
 
     if args.study is None or not args.vehicles:
         raise UserError("--study and --vehicles go together: the study's .sumocfg and the vehicle ids to drive")
-    from letsdrive_plugin.studies.attach import resolve_study
-
-    args.study = str(resolve_study(args.study))
-    for name in planners:
-        make_planner(name)  # an unknown planner is refused before any drive
-    budgets = trial_budgets(args.trials, planners)
+    if args.workers < 1 or args.seed < 0:
+        raise UserError("--workers must be >= 1 and --seed >= 0")
+    study = str(resolve_study(args.study).resolve())
+    configs = planner_configs(args, planners)
     vehicles = [v.strip() for v in args.vehicles.split(",") if v.strip()]
-    jobs = [StudyJob(str(Path(args.study).resolve()), v, p, args.seed, args.max_speed, args.max_accel, args.size,
-                     tuple(sorted(budgets.get(p, {}).items())))
+    jobs = [StudyJob(study, v, p, args.seed, args.max_speed, args.max_accel, args.size,
+                     tuple(sorted(configs.get(p, {}).items())))
             for p in planners for v in vehicles]
-    from letsdrive_plugin.runs.options import make_executor
-
     rows = run_study_evaluation(jobs, Path(args.out), args.workers, not args.no_progress, make_executor(args))
     print(f"{len(rows)}/{len(jobs)} drives in {args.out}/episodes.jsonl; table in {args.out}/summary.md", file=sys.stderr)
     return 0 if len(rows) == len(jobs) else 1

@@ -8,9 +8,14 @@ from pathlib import Path
 
 from letsdrive_plugin import package_version
 from letsdrive_plugin.runs.jobs import run_jobs
-from letsdrive_plugin.runs.records import EpisodeStore, RunLock, episode_key
+from letsdrive_plugin.runs.records import EpisodeStore, RunLock
 
 from .report import STUDY_COLUMNS, STUDY_HEADERS, write_summary
+
+
+def study_key(row: dict) -> tuple:
+    """Identity of a study drive: vehicle, planner, seed and settings (the study is in the settings)."""
+    return (row["vehicle"], row["planner"], int(row["seed"]), row["settings"])
 
 
 @dataclass(frozen=True)
@@ -34,7 +39,7 @@ class StudyJob:
                 f"size={self.size:g}{extra}")
 
     def key(self) -> tuple:
-        return episode_key({"map": self.vehicle, "planner": self.planner, "seed": self.seed, "settings": self.settings})
+        return study_key({"vehicle": self.vehicle, "planner": self.planner, "seed": self.seed, "settings": self.settings})
 
     def describe(self) -> str:
         return f"study={self.sumocfg} vehicle={self.vehicle} planner={self.planner}"
@@ -49,9 +54,8 @@ def run_study_drive(job: StudyJob) -> dict:
     t0 = time.perf_counter()
     row = attach(job.sumocfg, job.vehicle, make_planner(job.planner, **dict(job.planner_config)),
                  settings=StudySettings(size=job.size), max_speed=job.max_speed, seed=job.seed, max_accel=job.max_accel)
-    # The store keys a row by (map, planner, seed, settings); here the "map" of the key is the vehicle.
-    return {**row, "study_map": row["map"], "map": job.vehicle, "settings": job.settings, "version": package_version(),
-            "planner_config": dict(job.planner_config), "wall_s": time.perf_counter() - t0}
+    return {**row, "settings": job.settings, "version": package_version(), "planner_config": dict(job.planner_config),
+            "wall_s": time.perf_counter() - t0}
 
 
 def run_study_evaluation(jobs: list[StudyJob], out_dir: Path, workers: int = 1, progress: bool = True,
@@ -59,8 +63,7 @@ def run_study_evaluation(jobs: list[StudyJob], out_dir: Path, workers: int = 1, 
     """Run the jobs not yet in ``out_dir/episodes.jsonl`` and rewrite the study's summary."""
     out_dir = Path(out_dir)
     with RunLock(out_dir, "letsdrive evaluate"):
-        store = EpisodeStore(out_dir / "episodes.jsonl")
+        store = EpisodeStore(out_dir / "episodes.jsonl", key=study_key)
         rows = run_jobs(jobs, run_study_drive, store, workers, executor, progress)
-        by_window = [{**r, "map": r["study_map"]} for r in store.load().values()]
-        write_summary(by_window, out_dir, STUDY_COLUMNS, STUDY_HEADERS)
+        write_summary(list(store.load().values()), out_dir, STUDY_COLUMNS, STUDY_HEADERS)
     return rows

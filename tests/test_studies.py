@@ -162,3 +162,13 @@ def test_the_controller_takes_a_traci_connection_and_one_second_steps():
     finally:
         conn.close()
     assert row["outcome"] == "success" and row["step_length"] == 1.0 and row["decisions"] >= 3
+
+
+def test_evaluate_study_checks_the_planner_options_as_evaluate_does(cli, tmp_path):
+    grid = str(example_study("grid"))
+    cases = [(["--planners", "nobody"], "unknown planner 'nobody'"),
+             (["--planners", "lets-drive", "--checkpoint", str(tmp_path / "none")], "no manifest.json"),
+             (["--planners", "nh-porca", "--trials", "5"], "--trials applies to the search planners")]
+    for args, message in cases:
+        proc = cli("evaluate", "--study", grid, "--vehicles", "40", *args, "--out", str(tmp_path / "run"))
+        assert proc.returncode == 2 and message in proc.stderr, proc.stderr

@@ -78,17 +78,24 @@ def trial_budgets(spec: str | None, planners: list[str]) -> dict[str, dict]:
     return out
 
 
-def batch_jobs(args: argparse.Namespace, planners: list[str], output_dir: str | None) -> list[EpisodeJob]:
-    """Check the shared options and the planner names, build every map's network (a bad map
-    fails before any drive), and make the jobs."""
-    if args.episodes < 1 or args.workers < 1 or args.seed < 0 or not 0 <= args.peds <= 2000 or args.max_time <= 0:
-        raise UserError("--episodes and --workers must be >= 1, --seed >= 0, --peds in [0, 2000], --max-time > 0")
+def planner_configs(args: argparse.Namespace, planners: list[str]) -> dict[str, dict]:
+    """Check the planner names and turn ``--trials`` and ``--checkpoint`` into each planner's
+    configuration overrides."""
     for name in planners:
         if name not in PLANNERS:
             raise UserError(f"unknown planner {name!r}; known planners: {', '.join(PLANNERS)}")
     configs = trial_budgets(args.trials, planners)
     for name, extra in checkpoint_configs(args.checkpoint, planners).items():
         configs[name] = {**configs.get(name, {}), **extra}
+    return configs
+
+
+def batch_jobs(args: argparse.Namespace, planners: list[str], output_dir: str | None) -> list[EpisodeJob]:
+    """Check the shared options and the planner names, build every map's network (a bad map
+    fails before any drive), and make the jobs."""
+    if args.episodes < 1 or args.workers < 1 or args.seed < 0 or not 0 <= args.peds <= 2000 or args.max_time <= 0:
+        raise UserError("--episodes and --workers must be >= 1, --seed >= 0, --peds in [0, 2000], --max-time > 0")
+    configs = planner_configs(args, planners)
     maps = resolve_maps(args.maps)
     for spec in maps:
         load_scenario(spec)
