@@ -1,9 +1,9 @@
 """NH-PORCA, the paper's local collision-avoidance baseline.
 
 The car is a PORCA agent (its discs, the vehicle's share of responsibility) whose preferred
-velocity points at its goal along the roadmap (or along the task's reference path); the velocity is constrained to a cone around
-the current heading (non-holonomic) and executed by pure pursuit toward the point that
-velocity reaches in ``lookahead_time`` seconds.
+velocity points at its goal along the roadmap (or along the task's reference path); the
+velocity is constrained to a cone around the current heading (non-holonomic) and executed by
+pure pursuit toward the point that velocity reaches in ``lookahead_time`` seconds.
 """
 from __future__ import annotations
 

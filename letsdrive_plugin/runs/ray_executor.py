@@ -44,7 +44,7 @@ class RayExecutor:
                     try:
                         result = ray.get(ref)
                     except ray.exceptions.RayTaskError as exc:  # the drive raised
-                        result = exc.as_instanceof_cause() if hasattr(exc, "as_instanceof_cause") else exc
+                        result = exc.as_instanceof_cause()
                     except (ray.exceptions.WorkerCrashedError, ray.exceptions.NodeDiedError) as exc:
                         result = WorkerDied(f"Ray worker died on this job ({self.retries} retries): {exc}")
                     yield job, result
