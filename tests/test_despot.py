@@ -56,9 +56,34 @@ def test_bounds_bracket_the_value_and_the_gap_shrinks():
 
 # At 0.97 one more listen is worth 7.22 against 6.70 for opening (exact values from
 # tiger_value); a trial that ends on a terminal action must still update its node to see it.
+@pytest.mark.parametrize("lazy", [False, True])
 @pytest.mark.parametrize("p_left, best", [(0.5, LISTEN), (0.97, LISTEN), (0.99, OPEN_RIGHT), (0.01, OPEN_LEFT)])
-def test_tiger_optimal_action(p_left, best):
-    assert search(Tiger(), tiger_particles(p_left, 500), trials=200).action == best
+def test_tiger_optimal_action(p_left, best, lazy):
+    assert search(Tiger(), tiger_particles(p_left, 500), trials=200, lazy=lazy).action == best
+
+
+def test_lazy_search_bounds_only_the_actions_trials_take():
+    model = RockSample(7, 8)
+    belief = ParticleBelief(model, model.initial_particles(), np.random.default_rng(0))
+    parts = belief.sample(100, np.random.default_rng(1))
+    eager = search(model, parts, seed=5, trials=60)
+    lazy = search(model, parts, seed=5, trials=60, lazy=True)
+    assert lazy.stats.nodes < eager.stats.nodes / 2
+    closed = 0
+    for b in all_nodes(lazy.root):
+        for q in b.children or []:
+            assert q.opened or not q.visits  # a trial bounds what it takes
+            closed += not q.opened
+            for c in q.children.values():
+                assert (c.lower > -np.inf) == q.opened and c.children is None or q.opened
+                assert c.lower <= c.upper + 1e-9
+    assert closed > 0
+    # Both searches bracket the same value.
+    assert lazy.stats.root_lower <= eager.stats.root_upper + 1e-9
+    assert eager.stats.root_lower <= lazy.stats.root_upper + 1e-9
+    again = search(model, parts, seed=5, trials=60, lazy=True)
+    assert (again.action, again.stats.nodes, again.stats.root_lower) == \
+           (lazy.action, lazy.stats.nodes, lazy.stats.root_lower)
 
 
 def test_trial_budget_is_deterministic():

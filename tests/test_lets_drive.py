@@ -13,6 +13,7 @@ from letsdrive_plugin.nets.checkpoint import (
     load_checkpoint,
     save_checkpoint,
 )
+from letsdrive_plugin.nets.runtime import file_sha256, load_runner
 from letsdrive_plugin.planners import Observation, Task, make_planner
 from letsdrive_plugin.sim.drive import DriveConfig, run_drive
 from sumo_scenarios import UserError, load_scenario
@@ -68,6 +69,28 @@ def test_a_checkpoint_round_trips_and_bad_ones_are_one_clear_error(checkpoint, t
     assert issubclass(CheckpointError, UserError)
 
 
+def test_onnx_runtime_serves_the_torch_net(checkpoint, tmp_path):
+    out, _ = checkpoint
+    net, manifest = load_checkpoint(out)
+    runner, _ = load_runner(out)
+    x = np.random.default_rng(0).random((5, 9, 32, 32), np.float32)
+    with torch.no_grad():
+        want = [t.numpy() for t in net(torch.from_numpy(x))]
+    for got, ref in zip(runner(x), want):
+        assert got.shape == ref.shape and np.allclose(got, ref, atol=1e-4)
+    # A model.pt replaced after its export: the stale model.onnx is not used, model.pt is exported again.
+    stale = tmp_path / "stale"
+    save_checkpoint(make_net("tiny"), stale)
+    (stale / "model.pt").write_bytes((out / "model.pt").read_bytes())
+    assert np.allclose(load_runner(stale)[0](x)[0], want[0], atol=1e-4)
+    manifest = json.loads((stale / "manifest.json").read_text())
+    manifest["onnx_of"] = file_sha256(stale / "model.pt")
+    (stale / "model.onnx").write_bytes(b"not onnx")
+    (stale / "manifest.json").write_text(json.dumps(manifest))
+    with pytest.raises(CheckpointError, match="model.onnx is corrupt"):
+        load_runner(stale)
+
+
 SC = load_scenario("cross-10")
 
 
@@ -83,20 +106,52 @@ def _obs(t=0.0):
     return Observation(t, np.array([x, y, yaw, 1.0]), peds, np.zeros_like(peds), SC.ego_goals[2].copy())
 
 
-def test_the_guided_search_calls_the_nets_once_per_expansion_with_all_new_nodes(checkpoint):
+def test_the_lazy_guided_search_calls_the_nets_once_per_action_it_takes(checkpoint):
     out, _ = checkpoint
     # (value=False: an undertrained value net may exceed the upper bound and close the root's gap.)
     planner = make_planner("lets-drive", checkpoint=str(out), trials=15, value=False)
     planner.reset(_task())
-    seen = []
-    forward = planner.nets.net.forward
-    planner.nets.net.forward = lambda x: seen.append(len(x)) or forward(x)
-    expansions = []
-    expand = planner.solver._expand
-    planner.solver._expand = lambda node: expansions.append(node) or expand(node)
+    seen, opened = [], []
+    run = planner.nets.net
+    planner.nets.net = lambda x: seen.append(len(x)) or run(x)
+    bound = planner.solver._open
+    planner.solver._open = lambda q: opened.append(q) or bound(q)
     planner.act(_obs())
-    assert len(expansions) >= 2 and planner.nets.calls == len(seen) == len(expansions) + 1  # the root, then one each
-    assert seen[0] == 1 and max(seen[1:]) > 1  # all of an expansion's new nodes in one batch
+    tree = planner.solver.tree
+    children = [int(tree.qi[q, 2] - tree.qi[q, 1]) for q in opened]  # Q_END - Q_FIRST
+    assert len(opened) >= 2 and planner.nets.calls == len(seen) == len(opened) + 1  # the root, then one each
+    assert seen == [1] + children  # one batch: the taken action's observation branches
+
+
+def test_a_batch_of_node_images_is_each_node_drawn_alone(checkpoint):
+    """The batched history gathering (shared ancestors) gives every node the image of its own
+    first scenario walked up through its ancestors, then the real history."""
+    out, _ = checkpoint
+    planner = make_planner("lets-drive", checkpoint=str(out), trials=15, value=False)
+    planner.reset(_task())
+    for t in range(3):
+        planner.act(_obs(t / 3))
+    from letsdrive_plugin.despot.tree import BeliefNode
+    from letsdrive_plugin.driving.layout import CAR_PATH_INDEX, state_history
+
+    tree, nets = planner.solver.tree, planner.nets
+    deep = [i for i in range(tree.n_beliefs) if tree.bi[i, 0] >= 2 and tree.bf[i, 0] > -np.inf][:6]
+    nodes = [BeliefNode(tree, 0)] + [BeliefNode(tree, i) for i in deep]
+    assert len(nodes) > 3
+    batch = nets.images(nodes)
+    for node, image in zip(nodes, batch):
+        s, rows, b = node.scenarios[0], [], node
+        while b is not None and len(rows) < 4:
+            rows.append(b.states[list(b.scenarios).index(s)])
+            b = b.parent.parent if b.parent is not None else None
+        cars, peds = state_history(np.array(rows), 20)
+        k = len(rows)
+        older = np.minimum(np.arange(1, 4 - k + 1), len(nets.cars) - 1)
+        car_hist = np.concatenate([cars, nets.cars[older]])
+        ped_hist = np.full((4, max(20, nets.peds.shape[1]), 2), np.inf)
+        ped_hist[:k, :20], ped_hist[k:, :nets.peds.shape[1]] = peds, nets.peds[older]
+        alone = nets.raster.image(car_hist, ped_hist, nets.path[int(rows[0][CAR_PATH_INDEX]):])
+        assert np.array_equal(image, alone)
 
 
 def test_value_net_output_lands_in_the_new_nodes_lower_bounds(checkpoint):
@@ -107,8 +162,7 @@ def test_value_net_output_lands_in_the_new_nodes_lower_bounds(checkpoint):
     from letsdrive_plugin.despot.tree import BeliefNode
 
     root = BeliefNode(planner.solver.tree, 0)
-    with torch.no_grad():
-        value = float(planner.nets.net(torch.from_numpy(planner.nets.images([root])))[2][0]) * 10.0
+    value = float(planner.nets.net(planner.nets.images([root]))[2][0]) * 10.0
     assert root.weight == pytest.approx(1.0) and root.default_value == pytest.approx(value, rel=1e-5)
 
 

@@ -11,6 +11,13 @@ subtree is not worth more than the default move by the charges it costs.
 Guidance (LeTS-Drive, paper eq. 5 and 6) is configuration, not a fork: a :class:`Guidance`
 supplies an action prior for new nodes and/or a value that replaces their default-policy
 lower bound, both for all new nodes of an expansion in one call.
+
+A *lazy* search gives the new nodes below the root only their (cheap) upper bounds at
+expansion, and their lower bounds (rollouts, or the value net) when a trial first takes the
+action leading to them: a node's lower bound is never below its default move's value, so the
+bounds stay valid, and with many actions (the 45 joint ones) most actions of a deep node are
+never taken and never paid for.  The root's actions are all bounded, so the final choice still
+sees every action.
 """
 from __future__ import annotations
 
@@ -26,15 +33,22 @@ from .tree import (
     DEPTH,
     HAS_PRIOR,
     LOWER,
+    Q_END,
+    Q_FIRST,
+    Q_OPEN,
+    Q_PARENT,
     UPPER,
     WEIGHT,
     BeliefNode,
     Tree,
+    backup,
     init_actions,
     set_bounds,
+    set_upper_bounds,
+    update_action,
     update_belief,
 )
-from .trial import descend
+from .trial import CLOSED, ENDED, descend
 
 PUCT_FORMS = ("ratio", "numerator")
 
@@ -49,7 +63,8 @@ class DespotConfig:
     c pi sqrt(N_b n_b) / (N_ba n_ba + 1) (RSS code); visit counts start at ``visit_init``.
     visit_bonus: 0 takes the root action with the best lower bound (when it beats the default
     move), as DESPOT does; w > 0 takes the best lower bound + w sqrt(N_a / N_root), the visit
-    count tie-break of LeTS-Drive's code (w = 0.5 there)."""
+    count tie-break of LeTS-Drive's code (w = 0.5 there).  lazy: bound new nodes below the
+    root when a trial first takes the action leading to them (see the module's docstring)."""
 
     scenarios: int = 500
     depth: int = 90
@@ -62,6 +77,7 @@ class DespotConfig:
     puct_form: str = "ratio"
     visit_init: float = 1.1
     visit_bonus: float = 0.0
+    lazy: bool = False
 
     def __post_init__(self):
         if not self.time > 0:
@@ -199,11 +215,12 @@ class Despot:
                     traces[node] = (trace, 0)
         return out_v, out_a
 
-    def _init_bounds(self, nodes: range, states: np.ndarray, scenarios: np.ndarray, cuts: np.ndarray,
-                     twins: np.ndarray) -> None:
-        """Bounds of new (sibling) nodes; arguments as in :meth:`_default_moves`."""
+    def _init_bounds(self, nodes: range, twins: np.ndarray | None = None) -> None:
+        """Bounds of new sibling nodes (consecutive rows of one expansion); ``twins`` as in
+        :meth:`_default_moves` (default: none)."""
         t0 = time.perf_counter()
         cfg, k, lam, tree = self.config, self.config.scenarios, self.config.pruning, self.tree
+        states, scenarios, cuts = tree.siblings(nodes)
         views = [BeliefNode(tree, i) for i in nodes] if self.guidance is not None else None
         guided = self.guidance.value(views) if views else None
         priors = self.guidance.prior(views) if views else None
@@ -211,6 +228,7 @@ class Despot:
         if guided is not None:
             values, actions = np.asarray(guided[0], float) * tree.bf[rows, WEIGHT], np.asarray(guided[1])
         else:
+            twins = np.arange(len(nodes)) if twins is None else twins
             values, actions = self._default_moves(nodes, states, scenarios, cuts, twins)
         uppers = np.add.reduceat(self.model.upper_bound(states), cuts[:-1]) / k
         set_bounds(tree.bf, tree.bi, nodes.start, self.discounts, values, np.asarray(actions, np.int64), uppers, lam,
@@ -230,11 +248,24 @@ class Despot:
         self.stats.time_model += time.perf_counter() - t0
         step_rewards = self.discounts[depth] * (rewards.sum(1) / k) - lam
         states, scenarios, cuts, group_action, group_obs, alias, twins = _children(nxt, obs, terminal, scenarios)
-        new = tree.expand(node, step_rewards, states, scenarios, cuts, group_action, group_obs, k)
+        eager = not self.config.lazy
+        new = tree.expand(node, step_rewards, states, scenarios, cuts, group_action, group_obs, k, eager)
         if len(new):
             self._inherit_rollout(node, new, group_action, group_obs, alias)
-            self._init_bounds(new, states, scenarios, cuts, twins)
+            if eager:
+                self._init_bounds(new, twins)
+            else:
+                uppers = np.add.reduceat(self.model.upper_bound(states), cuts[:-1]) / k
+                set_upper_bounds(tree.bf, tree.bi, new.start, len(new), self.discounts, uppers, lam)
         init_actions(tree.bf, tree.bi, tree.qf, tree.qi, node, lam, tree.n_actions)
+
+    def _open(self, q: int) -> None:
+        """Bound the children of a closed action node and back the bounds up."""
+        tree, lam = self.tree, self.config.pruning
+        self._init_bounds(range(int(tree.qi[q, Q_FIRST]), int(tree.qi[q, Q_END])))
+        tree.qi[q, Q_OPEN] = 1
+        update_action(tree.bf, tree.qf, tree.qi, q, lam)
+        backup(tree.bf, tree.bi, tree.qf, tree.qi, int(tree.qi[q, Q_PARENT]), lam, tree.n_actions)
 
     def _inherit_rollout(self, node: int, new: range, group_action: np.ndarray, group_obs: np.ndarray,
                          alias: np.ndarray) -> None:
@@ -253,12 +284,18 @@ class Despot:
 
     def _trial(self) -> int:
         """One trial; returns the depth it ended at."""
-        tree, node, resume = self.tree, 0, False
+        tree, node, resume, taken = self.tree, 0, False, -1
         while True:
-            node, leaf = descend(tree.bf, tree.bi, tree.qf, tree.qi, tree.prior, node, resume, *self._trial_params)
-            if not leaf:
+            node, stop = descend(tree.bf, tree.bi, tree.qf, tree.qi, tree.prior, node, resume, taken,
+                                 *self._trial_params)
+            if stop == ENDED:
                 return int(tree.bi[node, DEPTH])
-            self._expand(node)
+            if stop == CLOSED:
+                self._open(node)
+                node, taken = int(tree.qi[node, Q_PARENT]), node
+            else:
+                self._expand(node)
+                taken = -1
             resume = True
 
     # ---- the search -----------------------------------------------------------------------
@@ -274,7 +311,7 @@ class Despot:
         self.tree = tree = Tree(n_actions)
         particles, scenarios = np.asarray(particles), np.arange(len(particles))
         tree.add_root(particles, scenarios, len(particles) / cfg.scenarios)
-        self._init_bounds(range(1), particles, scenarios, np.array([0, len(particles)]), np.zeros(1, np.int64))
+        self._init_bounds(range(1))
         depths = []
         trials_cpu0, trials_wall0 = time.process_time(), time.perf_counter()
         next_check = 0.0  # wall seconds before which the CPU budget cannot be used up

@@ -25,9 +25,10 @@ LOWER, UPPER, UTILITY, DEFAULT_VALUE, WEIGHT = range(5)
 # move; whether it has a prior row; where its particles are (block, start, end).
 DEPTH, PARENT, OBS, VISITS, FIRST_ACTION, DEFAULT_ACTION, HAS_PRIOR, BLOCK, START, END = range(10)
 # Action-node columns.  Floats: bounds, utility bound, step reward (weighted, discounted, minus
-# lambda).  Ints: the belief node above, the range of belief children, trials through it.
+# lambda).  Ints: the belief node above, the range of belief children, trials through it,
+# whether its children have their lower bounds yet (a lazy search gives them on first use).
 Q_LOWER, Q_UPPER, Q_UTILITY, Q_REWARD = range(4)
-Q_PARENT, Q_FIRST, Q_END, Q_VISITS = range(4)
+Q_PARENT, Q_FIRST, Q_END, Q_VISITS, Q_OPEN = range(5)
 
 
 class Tree:
@@ -39,7 +40,7 @@ class Tree:
         self.bf = np.zeros((capacity, 5))
         self.bi = np.zeros((capacity, 10), np.int64)
         self.qf = np.zeros((capacity, 4))
-        self.qi = np.zeros((capacity, 4), np.int64)
+        self.qi = np.zeros((capacity, 5), np.int64)
         self.prior = np.zeros((capacity, n_actions))
         self.n_beliefs = self.n_actions_used = 0
         self.blocks: list[tuple[np.ndarray, np.ndarray]] = []
@@ -62,16 +63,17 @@ class Tree:
         self.n_beliefs = 1
 
     def expand(self, node: int, step_rewards: np.ndarray, states: np.ndarray, scenarios: np.ndarray,
-               cuts: np.ndarray, group_action: np.ndarray, group_obs: np.ndarray, k: int) -> range:
+               cuts: np.ndarray, group_action: np.ndarray, group_obs: np.ndarray, k: int, opened: bool = True) -> range:
         """Write ``node``'s action nodes and their belief children (groups of particles
         ``cuts[j]:cuts[j + 1]`` of ``states``, in action then observation order); returns the
-        new belief nodes' rows."""
+        new belief nodes' rows.  ``opened``: the children's lower bounds come now (else each
+        action with children stays closed until the search bounds them)."""
         groups = len(group_action)
         self.reserve(groups, self.n_actions)
         self.blocks.append((states, scenarios))
         first = self.n_beliefs
         _write_expansion(self.bf, self.bi, self.qf, self.qi, node, self.n_actions_used, first, len(self.blocks) - 1,
-                         step_rewards, cuts, group_action, group_obs, k)
+                         step_rewards, cuts, group_action, group_obs, k, opened)
         self.n_actions_used += self.n_actions
         self.n_beliefs += groups
         return range(first, first + groups)
@@ -82,6 +84,15 @@ class Tree:
         states, scenarios = self.blocks[block]
         return states[start:end], scenarios[start:end]
 
+    def siblings(self, nodes: range) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The particles of consecutive belief nodes of one expansion: (m, D) states, (m,)
+        scenarios and the node boundaries (n + 1,) in them."""
+        block = self.bi[nodes.start, BLOCK]
+        starts = self.bi[nodes.start:nodes.stop, START]
+        lo, hi = starts[0], self.bi[nodes.stop - 1, END]
+        states, scenarios = self.blocks[block]
+        return states[lo:hi], scenarios[lo:hi], np.append(starts, hi) - lo
+
 
 def _grown(a: np.ndarray, rows: int) -> np.ndarray:
     out = np.zeros((rows,) + a.shape[1:], a.dtype)
@@ -90,13 +101,14 @@ def _grown(a: np.ndarray, rows: int) -> np.ndarray:
 
 
 @njit(cache=True)
-def _write_expansion(bf, bi, qf, qi, node, first_q, first_b, block, step_rewards, cuts, group_action, group_obs, k):
+def _write_expansion(bf, bi, qf, qi, node, first_q, first_b, block, step_rewards, cuts, group_action, group_obs, k,
+                     opened):
     depth = bi[node, DEPTH]
     bi[node, FIRST_ACTION] = first_q
     for a in range(len(step_rewards)):
         q = first_q + a
         qf[q, Q_REWARD] = step_rewards[a]
-        qi[q, Q_PARENT], qi[q, Q_VISITS] = node, 0
+        qi[q, Q_PARENT], qi[q, Q_VISITS], qi[q, Q_OPEN] = node, 0, 1
         qi[q, Q_FIRST] = qi[q, Q_END] = first_b
     for g in range(len(group_action)):
         b, q = first_b + g, first_q + group_action[g]
@@ -107,6 +119,7 @@ def _write_expansion(bf, bi, qf, qi, node, first_q, first_b, block, step_rewards
         if qi[q, Q_END] == first_b:  # groups come by action: the action's first child
             qi[q, Q_FIRST] = b
         qi[q, Q_END] = b + 1
+        qi[q, Q_OPEN] = opened
 
 
 @njit(cache=True)
@@ -123,6 +136,18 @@ def set_bounds(bf, bi, first, discounts, values, actions, uppers, lam, max_depth
         if bf[b, UPPER] < bf[b, LOWER] or bi[b, DEPTH] >= max_depth - 1:
             bf[b, UPPER] = bf[b, LOWER]
         bi[b, DEFAULT_ACTION] = actions[i]
+
+
+@njit(cache=True)
+def set_upper_bounds(bf, bi, first, n, discounts, uppers, lam):
+    """Upper bounds only (``uppers`` (n,), undiscounted to the nodes) of new nodes whose lower
+    bounds come later (-inf until then)."""
+    for i in range(n):
+        b = first + i
+        bf[b, UTILITY] = discounts[bi[b, DEPTH]] * uppers[i]
+        bf[b, UPPER] = bf[b, UTILITY] - lam
+        bf[b, LOWER] = bf[b, DEFAULT_VALUE] = -np.inf
+        bi[b, DEFAULT_ACTION] = 0
 
 
 @njit(cache=True)
@@ -254,6 +279,7 @@ class ActionNode:
     utility_upper = property(lambda self: float(self.tree.qf[self.index, Q_UTILITY]))
     step_reward = property(lambda self: float(self.tree.qf[self.index, Q_REWARD]))
     visits = property(lambda self: int(self.tree.qi[self.index, Q_VISITS]))
+    opened = property(lambda self: bool(self.tree.qi[self.index, Q_OPEN]))
 
     @property
     def parent(self) -> BeliefNode:

@@ -1,8 +1,9 @@
 """One DESPOT trial on the array tree of :mod:`.tree`, compiled: descend by upper bound (plus
 the PUCT prior bonus) and weighted excess uncertainty, prune blockers on the way, back up.
 
-A trial stops at each unexpanded node it reaches and returns it; the solver expands it (the
-model's work) and resumes the trial there.
+A trial stops at each unexpanded node it reaches, and at each closed action (a lazy search's
+action whose children have no lower bounds yet) it takes, and returns it; the solver expands
+the node or bounds the action's children (the model's work) and resumes the trial there.
 """
 from __future__ import annotations
 
@@ -19,6 +20,7 @@ from .tree import (
     PARENT,
     Q_END,
     Q_FIRST,
+    Q_OPEN,
     Q_UPPER,
     Q_VISITS,
     UPPER,
@@ -28,6 +30,9 @@ from .tree import (
     backup,
     parent_belief,
 )
+
+# What stopped a trial's descent (:func:`descend`'s second result).
+ENDED, UNEXPANDED, CLOSED = range(3)
 
 
 @njit(cache=True)
@@ -96,10 +101,12 @@ def exploit_blockers(bf, bi, qf, qi, node, lam, n_actions):
 
 
 @njit(cache=True)
-def descend(bf, bi, qf, qi, prior, node, resume, n_actions, xi, lam, max_depth, puct, ratio_form, visit_init, k):
-    """Run a trial from ``node`` (the root, or with ``resume`` the node just expanded that
-    stopped it).  Returns (node, True) at an unexpanded node, or (the node the trial ended at,
-    False) after backing it up."""
+def descend(bf, bi, qf, qi, prior, node, resume, taken, n_actions, xi, lam, max_depth, puct, ratio_form, visit_init,
+            k):
+    """Run a trial from ``node`` (the root, or with ``resume`` the belief node where it stopped
+    last, and there the action node ``taken`` if it is not -1: a closed action it took, bounded
+    since).  Returns (node, UNEXPANDED) at an unexpanded node, (action node, CLOSED) at a closed
+    action, or (the node the trial ended at, ENDED) after backing it up."""
     while True:
         if not resume:
             bi[node, VISITS] += 1
@@ -108,9 +115,16 @@ def descend(bf, bi, qf, qi, prior, node, resume, n_actions, xi, lam, max_depth, 
             if bf[node, UPPER] - bf[node, LOWER] <= 0:
                 break
             if bi[node, FIRST_ACTION] < 0:
-                return node, True
+                return node, UNEXPANDED
         resume = False
-        q = select_action(bf, bi, qf, qi, prior, node, n_actions, puct, ratio_form, visit_init, k)
+        # A trial keeps the action it chose by its optimistic bound once that is bounded: were it
+        # chosen again, a node whose children's upper bounds only drop on bounding (the depth
+        # limit's) would have all its actions bounded in turn.
+        q = taken if taken >= 0 else select_action(bf, bi, qf, qi, prior, node, n_actions, puct, ratio_form,
+                                                    visit_init, k)
+        taken = -1
+        if qi[q, Q_OPEN] == 0:
+            return q, CLOSED
         qi[q, Q_VISITS] += 1
         if qi[q, Q_FIRST] == qi[q, Q_END]:
             break
@@ -123,4 +137,4 @@ def descend(bf, bi, qf, qi, prior, node, resume, n_actions, xi, lam, max_depth, 
         if bi[node, DEPTH] >= max_depth or best <= 0:
             break
     backup(bf, bi, qf, qi, node, lam, n_actions)
-    return node, False
+    return node, ENDED

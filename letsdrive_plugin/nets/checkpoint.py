@@ -1,71 +1,63 @@
-"""Checkpoints: a folder with ``model.pt`` (the state dict) and ``manifest.json`` (the
-architecture and its configuration, the image layout and channel names the net was trained
-on, the value scale, the dataset's hash and size, the best epoch's metrics, the package
-version).  Loading checks the manifest against the planner's image layout; every failure is
-one :class:`CheckpointError` line saying what is wrong."""
+"""Checkpoints: a folder with ``model.pt`` (the state dict), ``model.onnx`` (the same net for
+ONNX Runtime, what the planners run) and ``manifest.json`` (the architecture and its
+configuration, the image layout and channel names the net was trained on, the value scale, the
+dataset's hash and size, the best epoch's metrics, the package version, and the SHA-256 of the
+``model.pt`` that ``model.onnx`` was exported from).  Loading checks the manifest against the
+planner's image layout; every failure is one :class:`CheckpointError` line saying what is
+wrong."""
 from __future__ import annotations
 
+import io
 import json
+import warnings
 from dataclasses import asdict
 from pathlib import Path
 
 import torch
 
-from sumo_scenarios import UserError
-
 from .. import package_version
 from ..features.raster import HistoryLayout
-from .architectures import DriveNet, NetConfig
+from .architectures import IN_CHANNELS, DriveNet, NetConfig
 from .heads import VALUE_SCALE
-
-FORMAT = "letsdrive-checkpoint-1"
-SHIPPED = Path(__file__).parent / "checkpoints" / "default"
+from .runtime import FORMAT, CheckpointError, file_sha256, layout_record, read_manifest
 
 
-class CheckpointError(UserError):
-    """A checkpoint is missing, corrupt, or made for other images."""
-
-
-def layout_record(layout: HistoryLayout) -> dict:
-    return {**asdict(layout), "centre": list(layout.centre), "channels": layout.channels,
-            "channel_names": layout.channel_names()}
+def export_onnx(net: DriveNet, size: int = HistoryLayout().size) -> bytes:
+    """The net as an ONNX model (any batch size): input ``images`` (n, C, S, S) float32,
+    outputs ``steer`` (n, 14) and ``accel`` (n, 3) logits and ``value`` (n,)."""
+    buf = io.BytesIO()
+    batch = {0: "n"}
+    with warnings.catch_warnings():  # the TorchScript exporter announces its retirement
+        warnings.simplefilter("ignore")
+        torch.onnx.export(net.eval(), (torch.zeros(1, IN_CHANNELS, size, size),), buf, input_names=["images"],
+                          output_names=["steer", "accel", "value"], dynamo=False,
+                          dynamic_axes={"images": batch, "steer": batch, "accel": batch, "value": batch})
+    return buf.getvalue()
 
 
 def save_checkpoint(net: DriveNet, folder: Path, layout: HistoryLayout = HistoryLayout(), **extra) -> Path:
-    """Write ``net`` and its manifest (plus ``extra`` entries: dataset, metrics, ...)."""
+    """Write ``net`` (state dict and ONNX model) and its manifest (plus ``extra`` entries:
+    dataset, metrics, ...)."""
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
-    tmp = folder / "model.pt.tmp"
-    torch.save(net.state_dict(), tmp)
-    tmp.replace(folder / "model.pt")
+    for name, write in (("model.pt", lambda f: torch.save(net.state_dict(), f)),
+                        ("model.onnx", lambda f: f.write(export_onnx(net, layout.size)))):
+        tmp = folder / f"{name}.tmp"
+        with open(tmp, "wb") as f:
+            write(f)
+        tmp.replace(folder / name)
     manifest = {"format": FORMAT, "config": asdict(net.config), "layout": layout_record(layout),
-                "value_scale": VALUE_SCALE, "version": package_version(), **extra}
+                "value_scale": VALUE_SCALE, "version": package_version(),
+                "onnx_of": file_sha256(folder / "model.pt"), **extra}
     (folder / "manifest.json").write_text(json.dumps(manifest, indent=2, sort_keys=True))
     return folder
 
 
 def load_checkpoint(folder: str | Path | None = None, layout: HistoryLayout = HistoryLayout()) -> tuple[DriveNet, dict]:
-    """The net (in eval mode) and manifest of a checkpoint folder (default: the one shipped
-    with the package), checked against ``layout``."""
-    folder = Path(folder) if folder is not None else SHIPPED
+    """The torch net (in eval mode) and manifest of a checkpoint folder (default: the one
+    shipped with the package), checked against ``layout``."""
+    folder, manifest = read_manifest(folder, layout)
     where = f"checkpoint {folder}"
-    if folder == SHIPPED and not (folder / "manifest.json").exists():
-        raise CheckpointError("no trained checkpoint ships with this version yet; train one with "
-                              "`letsdrive train` and pass it with --checkpoint DIR")
-    try:
-        manifest = json.loads((folder / "manifest.json").read_text())
-    except FileNotFoundError:
-        raise CheckpointError(f"{where}: no manifest.json (a checkpoint folder holds model.pt and manifest.json)") from None
-    except (OSError, ValueError) as exc:
-        raise CheckpointError(f"{where}: manifest.json is unreadable ({exc})") from None
-    if manifest.get("format") != FORMAT:
-        raise CheckpointError(f"{where}: format {manifest.get('format')!r}, expected {FORMAT!r}")
-    want = layout_record(layout)
-    got = manifest.get("layout", {})
-    diff = sorted(k for k in want if got.get(k) != want[k])
-    if diff:
-        raise CheckpointError(f"{where}: trained on other images ({', '.join(f'{k}={got.get(k)!r}' for k in diff)}; "
-                              f"the planner draws {', '.join(f'{k}={want[k]!r}' for k in diff)})")
     try:
         config = NetConfig(**{k: tuple(v) if isinstance(v, list) else v for k, v in manifest["config"].items()})
         net = DriveNet(config, layout.size)

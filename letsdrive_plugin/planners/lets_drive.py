@@ -12,32 +12,34 @@ and LeTS-Drive-Imitation, the policy net alone.
   angle) and acceleration, on the same Hybrid A* path input.
 
 Both take ``checkpoint`` (a folder from ``letsdrive train``; default: the one shipped with the
-package).  The nets run on one thread: a planner process serves its own search.
+package).  The nets run in ONNX Runtime on one thread (:mod:`letsdrive_plugin.nets.runtime`): a
+planner process serves its own search.  The guided search is lazy (``DespotConfig.lazy``): a
+node's images go through the nets when a trial first takes the action leading to it, so a
+batch is the handful of observation branches of one action rather than all 45 actions'.
 """
 from __future__ import annotations
 
 from dataclasses import replace
 
 import numpy as np
-import torch
 
+from ..despot.tree import BLOCK, PARENT, Q_PARENT, START
 from ..driving.actions import ACC, CUR, DEC, acceleration
 from ..driving.layout import CAR_PATH_INDEX, state_history
 from ..features.raster import History, HistoryLayout, HistoryRaster
-from ..nets.checkpoint import load_checkpoint
 from ..nets.heads import STEER_BINS, VALUE_SCALE, joint_prior
+from ..nets.runtime import NetRunner, load_runner
 from .base import Command, Observation, Planner, Task
-from .pomdp import DRIVING_SEARCH, POMDPPlanner, POMDPPlannerConfig
+from .pomdp import JOINT_SEARCH, POMDPPlanner, POMDPPlannerConfig
 
-GUIDED_SEARCH = replace(DRIVING_SEARCH, puct=2.0, puct_form="numerator", visit_bonus=0.5)
+GUIDED_SEARCH = replace(JOINT_SEARCH, puct=2.0, puct_form="numerator", visit_bonus=0.5)
 
 
 class NetGuidance:
     """The nets as the solver's :class:`~letsdrive_plugin.despot.Guidance`: one forward pass
     per expansion, over all of its new nodes (``calls`` counts them)."""
 
-    def __init__(self, net: torch.nn.Module, raster: HistoryRaster, n_peds: int, prior: bool = True,
-                 value: bool = True):
+    def __init__(self, net: NetRunner, raster: HistoryRaster, n_peds: int, prior: bool = True, value: bool = True):
         self.net, self.raster, self.n_peds = net, raster, n_peds
         self.use_prior, self.use_value = prior, value
         self.calls = 0
@@ -49,32 +51,48 @@ class NetGuidance:
         self.cars, self.peds, self.path = cars, peds, np.ascontiguousarray(path[:, :2])
 
     def images(self, nodes) -> np.ndarray:
-        """(n, 9, 32, 32) history images of the nodes."""
-        frames = self.raster.layout.frames
+        """(n, 9, 32, 32) history images of the nodes: each node's first scenario, at the node
+        and its ancestors (the nodes of one call mostly share them), then the real history."""
+        tree, frames = nodes[0].tree, self.raster.layout.frames
+        bi, qi = tree.bi, tree.qi
+        index = np.array([b.index for b in nodes])
+        scenario = np.array([tree.blocks[bi[i, BLOCK]][1][bi[i, START]] for i in index])
+        rows = np.empty((len(index), frames, tree.blocks[0][0].shape[1]))
+        depth = np.zeros(len(index), np.int64)  # frames the tree gives each node
+        at = index.copy()
+        for t in range(frames):
+            alive = at >= 0
+            if not alive.any():
+                break
+            for node in np.unique(at[alive]):
+                mine = at == node
+                states, scenarios = tree.particles(int(node))
+                where = np.empty(max(scenarios.max(), scenario.max()) + 1, np.int64)
+                where[scenarios] = np.arange(len(scenarios))
+                rows[mine, t] = states[where[scenario[mine]]]
+            depth[alive] += 1
+            q = bi[at, PARENT]
+            at = np.where(alive & (q >= 0), qi[np.maximum(q, 0), Q_PARENT], -1)
         width = max(self.n_peds, self.peds.shape[1])
-        cars = np.empty((len(nodes), frames, 3))
-        peds = np.full((len(nodes), frames, width, 2), np.inf)
-        starts = np.empty(len(nodes), np.int64)
-        for i, node in enumerate(nodes):
-            scenario, rows, b = node.scenarios[0], [], node
-            while b is not None and len(rows) < frames:
-                rows.append(b.states[np.flatnonzero(b.scenarios == scenario)[0]])
-                b = b.parent.parent if b.parent is not None else None
-            c, p = state_history(np.array(rows), self.n_peds)
-            k = len(rows)
-            cars[i, :k], peds[i, :k, :self.n_peds] = c, p
+        cars = np.empty((len(index), frames, 3))
+        peds = np.full((len(index), frames, width, 2), np.inf)
+        for k in np.unique(depth):
+            mine = depth == k
+            c, p = state_history(rows[mine, :k].reshape(-1, rows.shape[2]), self.n_peds)
+            cars[mine, :k] = c.reshape(-1, k, 3)
+            peds[mine, :k, :self.n_peds] = p.reshape(-1, k, self.n_peds, 2)
             older = np.minimum(np.arange(1, frames - k + 1), len(self.cars) - 1)  # the real frames before the root
-            cars[i, k:], peds[i, k:, :self.peds.shape[1]] = self.cars[older], self.peds[older]
-            starts[i] = int(rows[0][CAR_PATH_INDEX])
+            cars[mine, k:] = self.cars[older]
+            peds[mine, k:, :self.peds.shape[1]] = self.peds[older]
+        starts = rows[:, 0, CAR_PATH_INDEX].astype(np.int64)
         return self.raster.images(cars, peds, self.path, starts)
 
     def _outputs(self, nodes) -> tuple[np.ndarray, np.ndarray]:
         # The solver asks for the value, then the prior, of the same new nodes: one pass serves both.
         key = (nodes[0].tree, nodes[0].index, len(nodes))
         if self._last is None or self._last[0][0] is not key[0] or self._last[0][1:] != key[1:]:
-            with torch.inference_mode():
-                steer, accel, value = self.net(torch.from_numpy(self.images(nodes)))
-            self._last = (key, joint_prior(steer.numpy(), accel.numpy()), value.numpy().astype(float) * VALUE_SCALE)
+            steer, accel, value = self.net(self.images(nodes))
+            self._last = (key, joint_prior(steer, accel), value.astype(float) * VALUE_SCALE)
             self.calls += 1
         return self._last[1], self._last[2]
 
@@ -94,11 +112,10 @@ class LetsDrive(POMDPPlanner):
     def __init__(self, config: POMDPPlannerConfig, checkpoint: str | None = None, prior: bool = True,
                  value: bool = True):
         super().__init__(True, config)
-        self.net, self.manifest = load_checkpoint(checkpoint)
+        self.net, self.manifest = load_runner(checkpoint)
         self.use_prior, self.use_value = prior, value
 
     def guidance(self, task: Task) -> NetGuidance:
-        torch.set_num_threads(1)
         layout = HistoryLayout()  # the images the checkpoint was checked against
         self.history = History(layout.frames)
         self.nets = NetGuidance(self.net, HistoryRaster(task.scenario, layout, task.vehicle), self.params.n_peds,
@@ -117,14 +134,13 @@ class LetsDriveImitation(Planner):
     name = "lets-drive-imitation"
 
     def __init__(self, checkpoint: str | None = None, rate_hz: float = 3.0):
-        self.net, self.manifest = load_checkpoint(checkpoint)
+        self.net, self.manifest = load_runner(checkpoint)
         self.decision_period = 1.0 / rate_hz
 
     def reset(self, task: Task) -> None:
         from ..driving.intended_path import IntendedPath
 
         super().reset(task)
-        torch.set_num_threads(1)
         self.layout = HistoryLayout()  # the images the checkpoint was checked against
         self.raster = HistoryRaster(task.scenario, self.layout, task.vehicle)
         self.history = History(self.layout.frames)
@@ -134,8 +150,7 @@ class LetsDriveImitation(Planner):
         self.history.push(obs.car, obs.ped_pos)
         self.intended.update(obs.car)
         image = self.raster.image(*self.history.arrays(), self.intended.remaining())
-        with torch.inference_mode():
-            steer, accel, _ = self.net(torch.from_numpy(image[None]))
+        steer, accel, _ = self.net(image[None])
         veh = self.task.vehicle
         k = int(steer.argmax())
         angle = ((k + 0.5) / STEER_BINS * 2.0 - 1.0) * veh.max_steer

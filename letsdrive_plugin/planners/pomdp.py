@@ -28,6 +28,9 @@ from .base import Command, Observation, Planner, Task
 # The authors' RSS search settings, except K (5 there) and a CPU budget that leaves room for
 # the belief update inside the 0.3 s decision.
 DRIVING_SEARCH = DespotConfig(scenarios=20, depth=9, xi=0.95, pruning=0.0, time=0.27, max_policy_sim_len=5)
+# The 45 joint actions make an eager expansion bound ~45 x K new nodes, most of them never
+# visited: the joint planners bound them lazily (DespotConfig.lazy).
+JOINT_SEARCH = replace(DRIVING_SEARCH, lazy=True)
 
 
 @dataclass(frozen=True)
@@ -113,4 +116,4 @@ def decoupled(**options) -> POMDPPlanner:
 
 
 def joint(**options) -> POMDPPlanner:
-    return POMDPPlanner(True, POMDPPlannerConfig.from_flat(**options))
+    return POMDPPlanner(True, POMDPPlannerConfig.from_flat(JOINT_SEARCH, **options))

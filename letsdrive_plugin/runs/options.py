@@ -48,9 +48,9 @@ def checkpoint_configs(checkpoint: str | None, planners: list[str]) -> dict[str,
     nets = [p for p in planners if p in NET_PLANNERS]
     if not nets:
         raise UserError(f"--checkpoint applies to the planners with networks ({', '.join(NET_PLANNERS)}), none of which runs here")
-    from ..nets.checkpoint import load_checkpoint
+    from ..nets.runtime import load_runner
 
-    load_checkpoint(checkpoint)
+    load_runner(checkpoint)
     return {p: {"checkpoint": str(checkpoint)} for p in nets}
 
 
