@@ -148,12 +148,13 @@ def bench_memory(drives: int, every: int = 100, map_names: tuple[str, ...] = ("c
 
 
 def bench_planner(planner: str, scenarios: int, motion: str, seconds: float = 15.0, peds: int = 20,
-                  map_name: str = "cross-10", checkpoint: str | None = None) -> dict:
+                  map_name: str = "cross-10", checkpoint: str | None = None, search: str | None = None) -> dict:
     from .planners import make_planner, planner_options
     from .sim.crowd import CrowdConfig
     from .sim.drive import DriveConfig, run_drive
 
-    inner = make_planner(planner, scenarios=scenarios, motion_model=motion,
+    lazy = {} if search is None else {"lazy": search == "lazy"}
+    inner = make_planner(planner, scenarios=scenarios, motion_model=motion, **lazy,
                          **planner_options(planner, checkpoint=checkpoint))
     trials: list[int] = []
     walls: list[float] = []
@@ -169,7 +170,8 @@ def bench_planner(planner: str, scenarios: int, motion: str, seconds: float = 15
     inner.act = recording_act
     run_drive(DriveConfig(map=map_name, seed=0, mirror="none", max_time=seconds, crowd=CrowdConfig(n_peds=peds)), inner)
     w = np.asarray(walls[1:])  # the first decision also loads compiled code
-    return {"planner": planner, "scenarios": scenarios, "motion_model": motion, "peds": peds, "decisions": len(w),
+    return {"planner": planner, "scenarios": scenarios, "motion_model": motion, "peds": peds,
+            "search": "lazy" if inner.config.search.lazy else "eager", "decisions": len(w),
             "decisions_per_s": float(1.0 / w.mean()), "trials_per_decision": float(np.mean(trials[1:])),
             "decision_wall_p95_s": float(np.percentile(w, 95)), "decision_wall_mean_s": float(w.mean())}
 
@@ -357,6 +359,8 @@ def main(argv: list[str]) -> int:
     pl.add_argument("--scenarios", type=int, default=20, help="K, the scenarios of each search")
     pl.add_argument("--motion", default="porca", choices=("goal", "porca"), help="how pedestrians move in the tree")
     pl.add_argument("--seconds", type=float, default=15.0, help="simulated seconds of the timed drive")
+    pl.add_argument("--search", default=None, choices=("lazy", "eager"),
+                    help="bound new nodes lazily or all at expansion (default: the planner's own)")
     pl.add_argument("--json", action="store_true", help="print the result as one JSON line")
     ha = sub.add_parser("hybrid-astar", help="Hybrid A* planning time over all shipped maps")
     ha.add_argument("--json", action="store_true", help="print the result as one JSON line")
@@ -407,7 +411,8 @@ def main(argv: list[str]) -> int:
     elif args.what == "planner":
         if args.scenarios < 1 or args.seconds <= 0:
             p.error("--scenarios must be >= 1 and --seconds > 0")
-        out = bench_planner(args.planner, args.scenarios, args.motion, args.seconds, checkpoint=args.checkpoint)
+        out = bench_planner(args.planner, args.scenarios, args.motion, args.seconds, checkpoint=args.checkpoint,
+                            search=args.search)
         text = (f"{args.planner} K={args.scenarios} {args.motion}: {out['decisions_per_s']:.1f} decisions/s, "
                 f"{out['trials_per_decision']:.0f} trials/decision, p95 {out['decision_wall_p95_s']:.3f} s")
     elif args.what == "hybrid-astar":

@@ -21,8 +21,10 @@ from sumo_scenarios.geometry import ClearanceGrid, Obstacles
 
 from ..physics.collision import hits_building
 from ..physics.porca import (
+    crowd_constraints,
     crowd_step,
     pedestrian_velocity,
+    solve_buffers,
     vehicle_free_velocities,
     vehicle_in_reach,
 )
@@ -208,25 +210,41 @@ def _move_car(row, action, noise, ctx):
 
 
 @njit(cache=True)
-def _walk(row, noise, ctx):
-    """The pedestrians PORCA does not move (in place): with goal-directed pedestrians in the
-    tree all walkers, with PORCA the distracted ones; each walks toward its goal with heading
-    noise, an attentive one never into the car (plus half a metre)."""
+def _walk_targets(row, noise, ctx):
+    """Where the pedestrians PORCA does not move would walk this step (n_peds, 2), and which
+    of them walk (n_peds,): with goal-directed pedestrians in the tree all walkers, with PORCA
+    the distracted ones; each toward its goal with heading noise.  Independent of the car."""
     prm, dt = ctx.prm, ctx.prm[K_DT]
-    x, y, yaw = row[CAR_X], row[CAR_Y], row[CAR_YAW]
-    c, s = math.cos(yaw), math.sin(yaw)
+    targets = np.empty((ctx.n_peds, 2))
+    walking = np.zeros(ctx.n_peds, np.bool_)
     for j in range(ctx.n_peds):
         b = CAR_COLS + PED_COLS * j
         it = int(row[b + PED_INTENTION])
-        attentive = int(row[b + PED_MODE]) == ATTENTIVE
-        if it == EMPTY or it == ctx.stop_id or (ctx.porca and attentive):
+        if it == EMPTY or it == ctx.stop_id or (ctx.porca and int(row[b + PED_MODE]) == ATTENTIVE):
             continue
         # Heading noise: Box-Muller on two of the scenario's derived uniforms.
         z = math.sqrt(-2.0 * math.log(max(noise[2 + 2 * j], 1e-12))) * math.cos(2.0 * math.pi * noise[3 + 2 * j])
         a = math.atan2(ctx.ped_dirs[j, it, 1], ctx.ped_dirs[j, it, 0]) + z * prm[K_HEAD]
         speed = row[b + PED_SPEED]
-        nx, ny = row[b + PED_X] + speed * dt * math.cos(a), row[b + PED_Y] + speed * dt * math.sin(a)
-        if attentive:
+        targets[j, 0] = row[b + PED_X] + speed * dt * math.cos(a)
+        targets[j, 1] = row[b + PED_Y] + speed * dt * math.sin(a)
+        walking[j] = True
+    return targets, walking
+
+
+@njit(cache=True)
+def _walk(row, targets, walking, ctx):
+    """Move the walkers of :func:`_walk_targets` (in place), an attentive one never into the
+    car (plus half a metre)."""
+    prm = ctx.prm
+    x, y, yaw = row[CAR_X], row[CAR_Y], row[CAR_YAW]
+    c, s = math.cos(yaw), math.sin(yaw)
+    for j in range(ctx.n_peds):
+        if not walking[j]:
+            continue
+        b = CAR_COLS + PED_COLS * j
+        nx, ny = targets[j, 0], targets[j, 1]
+        if int(row[b + PED_MODE]) == ATTENTIVE:
             dx, dy = nx - x, ny - y
             lon, lat = c * dx + s * dy, -s * dx + c * dy
             if -prm[K_REAR] - 0.5 < lon < prm[K_FRONT] + 0.5 and abs(lat) < prm[K_HW] + 0.5:
@@ -268,10 +286,11 @@ def _outcome(row, idx, acc_id, ctx):
 def advance(row, action, u, ctx):
     """Step one particle ``row`` in place by one decision; returns (reward, observation, terminal)."""
     noise = _uniforms(u, 2 + 2 * ctx.n_peds)
+    targets, walking = _walk_targets(row, noise, ctx)
     idx, acc_id = _move_car(row, action, noise, ctx)
     if ctx.porca:  # attentive pedestrians by PORCA; the distracted ones walk on below
         _porca_pedestrians(row, ctx, ctx.prm[K_DT])
-    _walk(row, noise, ctx)
+    _walk(row, targets, walking, ctx)
     return _outcome(row, idx, acc_id, ctx)
 
 
@@ -293,8 +312,9 @@ def step_every_action(states, randoms, n_actions, ctx):
     """All particles (K, D) under every action, as one expansion needs them: next states
     (A, K, D), rewards, observations, terminals (A, K) — the same numbers as :func:`step_all`
     per action.  The PORCA step shares what does not depend on the car: each scenario's
-    pedestrians get their car-free velocities once, and only those within reach of the car's
-    discs after an action are solved again for it."""
+    pedestrians get their neighbours, obstacle and pedestrian lines and car-free velocities
+    once, and only those within reach of the car's discs after an action are solved again for
+    it, against those constraints plus the car's."""
     k, width = states.shape
     nxt = np.empty((n_actions, k, width))
     rewards = np.empty((n_actions, k))
@@ -303,10 +323,13 @@ def step_every_action(states, randoms, n_actions, ctx):
     dt, cfg = ctx.prm[K_DT], ctx.porca_cfg
     for i in range(k):
         noise = _uniforms(randoms[i], 2 + 2 * ctx.n_peds)
+        targets, walking = _walk_targets(states[i], noise, ctx)
         pos, vel, pref, slots = _crowd(states[i], ctx)
         m = slots.shape[0]
         if ctx.porca:
-            free, ranges = vehicle_free_velocities(pos, vel, pref, m, ctx.obstacles, cfg, dt)
+            cc = crowd_constraints(pos, vel, m, ctx.obstacles, cfg, dt)
+            buf = solve_buffers(ctx.obstacles.point.shape[0], cfg, ctx.disc_radii.shape[0])
+            free = vehicle_free_velocities(cc, pos, vel, pref, m, cfg, dt, buf)
         moved = np.empty_like(pos)
         for a in range(n_actions):
             row = nxt[a, i]
@@ -315,13 +338,13 @@ def step_every_action(states, randoms, n_actions, ctx):
             if ctx.porca:
                 dpos, dvel = _discs(row, ctx)
                 for q in range(m):
-                    if vehicle_in_reach(pos[q, 0], pos[q, 1], ranges[q], dpos, ctx.disc_radii, cfg):
-                        vx, vy = pedestrian_velocity(q, pos, vel, pref, m, dpos, dvel, ctx.disc_radii, ctx.obstacles,
-                                                     cfg, dt)
+                    if vehicle_in_reach(pos[q, 0], pos[q, 1], cc.range_sq[q], dpos, ctx.disc_radii, cfg):
+                        vx, vy = pedestrian_velocity(q, cc, pos, vel, pref, m, dpos, dvel, ctx.disc_radii, cfg, dt,
+                                                     buf)
                     else:
                         vx, vy = free[q, 0], free[q, 1]
                     moved[q, 0], moved[q, 1] = pos[q, 0] + vx * dt, pos[q, 1] + vy * dt
                 _place_attentive(row, slots, moved)
-            _walk(row, noise, ctx)
+            _walk(row, targets, walking, ctx)
             rewards[a, i], obs[a, i], term[a, i] = _outcome(row, idx, acc_id, ctx)
     return nxt, rewards, obs, term

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, fields
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -168,16 +169,68 @@ def vehicle_in_reach(px, py, range_sq, veh_pos, veh_r, cfg):
     return dx * dx + dy * dy < cfg[P_FORCE] * cfg[P_FORCE]
 
 
+class CrowdConstraints(NamedTuple):
+    """The part of every pedestrian's PORCA problem that does not depend on the vehicle, for
+    pedestrians 0..m-1 (row i is pedestrian i): its nearest pedestrians ``nb[i, :k[i]]`` by
+    squared distance ``nb_d``, the squared range ``range_sq`` within which a vehicle disc's edge
+    joins them, its ``n_obs[i]`` obstacle lines ``obs_lines[i]`` and its neighbours' agent lines
+    ``ped_lines[i, q]`` (neighbour q).  Built once, solved against any vehicle position."""
+
+    k: np.ndarray
+    nb: np.ndarray
+    nb_d: np.ndarray
+    range_sq: np.ndarray
+    n_obs: np.ndarray
+    obs_lines: np.ndarray
+    ped_lines: np.ndarray
+
+
 @njit(cache=True)
-def _pedestrian_velocity(i, pos, vel, pref, patience, n_peds, veh_pos, veh_vel, veh_r,
-                         obstacles, cfg, dt, lines, scratch, nb, nb_d, result):
+def _no_constraints(n_peds, n_obstacle_vertices, cfg):
+    cap = int(cfg[P_MAXN])
+    return CrowdConstraints(np.zeros(n_peds, np.int64), np.empty((n_peds, cap), np.int64), np.empty((n_peds, cap)),
+                            np.empty(n_peds), np.zeros(n_peds, np.int64), np.empty((n_peds, n_obstacle_vertices, 4)),
+                            np.empty((n_peds, cap, 4)))
+
+
+@njit(cache=True)
+def _pedestrian_constraints(i, pos, vel, n_peds, obstacles, cfg, dt, cc):
+    """Row ``i`` of ``cc``."""
+    px, py, vx, vy = pos[i, 0], pos[i, 1], vel[i, 0], vel[i, 1]
+    r = cfg[P_RADIUS]
+    cc.k[i], cc.range_sq[i] = _pedestrian_neighbours(i, pos, n_peds, cfg, cc.nb[i], cc.nb_d[i])
+    cc.n_obs[i] = obstacle_lines(px, py, vx, vy, r, cfg[P_VMAX], cfg[P_TAU_OBST], obstacles, cc.obs_lines[i], 0)
+    for q in range(cc.k[i]):
+        j = cc.nb[i, q]
+        agent_line(vx, vy, pos[j, 0] - px, pos[j, 1] - py, vx - vel[j, 0], vy - vel[j, 1],
+                   2.0 * r, 1.0 / cfg[P_TAU], 1.0 / dt, 0.5, cc.ped_lines[i, q])
+
+
+@njit(cache=True)
+def crowd_constraints(pos, vel, n_peds, obstacles, cfg, dt):
+    """:class:`CrowdConstraints` of the first ``n_peds`` pedestrians."""
+    cc = _no_constraints(n_peds, obstacles.point.shape[0], cfg)
+    for i in range(n_peds):
+        _pedestrian_constraints(i, pos, vel, n_peds, obstacles, cfg, dt, cc)
+    return cc
+
+
+@njit(cache=True)
+def _solve_pedestrian(i, cc, pos, vel, ox, oy, patience, n_peds, veh_pos, veh_vel, veh_r, cfg, dt, buf):
+    """Pedestrian ``i``'s PORCA velocity into ``buf.result``, for preferred velocity (ox, oy)
+    and patience in (0, 1], from its car-free constraints ``cc`` and the vehicle's discs (C may
+    be 0); returns its new patience."""
+    lines, scratch, nb, nb_d, result = buf
     px, py = pos[i, 0], pos[i, 1]
     vx, vy = vel[i, 0], vel[i, 1]
     r = cfg[P_RADIUS]
     vmax = cfg[P_VMAX]
     cap = int(cfg[P_MAXN])
-    # Neighbours: pedestrians j < n_peds, vehicle discs encoded as n_peds + k.
-    k, range_sq = _pedestrian_neighbours(i, pos, n_peds, cfg, nb, nb_d)
+    # Neighbours: pedestrians j < n_peds, vehicle discs encoded as n_peds + k.  Discs join the
+    # pedestrians' sorted list; the pedestrians keep their order (and so their lines' order).
+    k, range_sq = cc.k[i], cc.range_sq[i]
+    for q in range(k):
+        nb[q], nb_d[q] = cc.nb[i, q], cc.nb_d[i, q]
     n_disc = veh_pos.shape[0]
     has_vehicle = False
     for c in range(n_disc):
@@ -196,7 +249,6 @@ def _pedestrian_velocity(i, pos, vel, pref, patience, n_peds, veh_pos, veh_vel, 
             k += 1
             has_vehicle = True
 
-    ox, oy = pref[i, 0], pref[i, 1]
     # A standing pedestrian in the car's way steps aside, perpendicular to the car's motion.
     if has_vehicle and ox * ox + oy * oy <= 0.01:
         cvx, cvy = veh_vel[0, 0], veh_vel[0, 1]
@@ -211,21 +263,23 @@ def _pedestrian_velocity(i, pos, vel, pref, patience, n_peds, veh_pos, veh_vel, 
                 side = 1.0 if lateral >= 0.0 else -1.0
                 ox, oy = -uy * side * cfg[P_SIDE_V], ux * side * cfg[P_SIDE_V]
 
-    n = obstacle_lines(px, py, vx, vy, r, vmax, cfg[P_TAU_OBST], obstacles, lines, 0)
+    n = cc.n_obs[i]
+    lines[:n] = cc.obs_lines[i, :n]
     pref_sp = math.sqrt(ox * ox + oy * oy)
-    if pref_sp > 0.05 and patience[i] > cfg[P_NOBACK]:
+    if pref_sp > 0.05 and patience > cfg[P_NOBACK]:
         # No walking backwards: v . v_pref >= 0 (a hard line through the origin).
         lines[n, 0], lines[n, 1], lines[n, 2], lines[n, 3] = 0.0, 0.0, oy / pref_sp, -ox / pref_sp
         n += 1
     n_hard = n
     inv_dt = 1.0 / dt
+    ped = 0  # the next pedestrian neighbour's precomputed line
     for q in range(k):
         if n >= lines.shape[0]:
             break
         j = nb[q]
         if j < n_peds:
-            agent_line(vx, vy, pos[j, 0] - px, pos[j, 1] - py, vx - vel[j, 0], vy - vel[j, 1],
-                       2.0 * r, 1.0 / cfg[P_TAU], inv_dt, 0.5, lines[n])
+            lines[n] = cc.ped_lines[i, ped]
+            ped += 1
         else:
             c = j - n_peds
             rx, ry = veh_pos[c, 0] - px, veh_pos[c, 1] - py
@@ -237,49 +291,51 @@ def _pedestrian_velocity(i, pos, vel, pref, patience, n_peds, veh_pos, veh_vel, 
     solve_velocity(lines, n, n_hard, vmax, ox, oy, cfg[P_W], result, scratch)
     sp = math.sqrt(result[0] * result[0] + result[1] * result[1])
     if pref_sp > 0.05 and sp < cfg[P_STALL] * pref_sp:
-        w2 = min(1.0 / max(patience[i], 1e-6), cfg[P_WMAX])
+        w2 = min(1.0 / max(patience, 1e-6), cfg[P_WMAX])
         solve_velocity(lines, n, n_hard, vmax, ox, oy, w2, result, scratch)
         sp = math.sqrt(result[0] * result[0] + result[1] * result[1])
     if pref_sp <= 0.05 or sp >= cfg[P_RESET] * pref_sp:
-        patience[i] = 1.0
-    else:
-        patience[i] *= cfg[P_DECAY]
-    return range_sq  # the pedestrian's neighbour range (for vehicle_in_reach)
+        return 1.0
+    return patience * cfg[P_DECAY]
+
+
+class SolveBuffers(NamedTuple):
+    """Scratch space of :func:`_solve_pedestrian`, allocated once per crowd and reused."""
+
+    lines: np.ndarray
+    scratch: np.ndarray
+    nb: np.ndarray
+    nb_d: np.ndarray
+    result: np.ndarray
 
 
 @njit(cache=True)
-def _buffers(n_obstacle_vertices, cfg, n_disc):
+def solve_buffers(n_obstacle_vertices, cfg, n_disc):
     lines = np.empty((MAX_LINES + n_obstacle_vertices, 4))
     cap = int(cfg[P_MAXN]) + 1
-    return lines, np.empty_like(lines), np.empty(cap + n_disc, np.int64), np.empty(cap + n_disc), np.empty(2)
+    return SolveBuffers(lines, np.empty_like(lines), np.empty(cap + n_disc, np.int64), np.empty(cap + n_disc),
+                        np.empty(2))
 
 
 @njit(cache=True)
-def vehicle_free_velocities(pos, vel, pref, n_peds, obstacles, cfg, dt):
-    """What every pedestrian's PORCA velocity (N, 2) would be with no vehicle, and its
-    neighbour range (N,) (squared, for :func:`vehicle_in_reach`): shared by every position of
-    the car that stays out of that pedestrian's reach."""
-    lines, scratch, nb, nb_d, result = _buffers(obstacles.point.shape[0], cfg, 0)
+def pedestrian_velocity(i, cc, pos, vel, pref, n_peds, veh_pos, veh_vel, veh_r, cfg, dt, buf):
+    """Pedestrian ``i``'s PORCA velocity (vx, vy) at patience 1 against the vehicle's discs,
+    from the crowd's :class:`CrowdConstraints` ``cc``: the velocity :func:`crowd_step` gives it
+    from the same state.  ``buf``: :func:`solve_buffers` with room for the discs."""
+    _solve_pedestrian(i, cc, pos, vel, pref[i, 0], pref[i, 1], 1.0, n_peds, veh_pos, veh_vel, veh_r, cfg, dt, buf)
+    return buf.result[0], buf.result[1]
+
+
+@njit(cache=True)
+def vehicle_free_velocities(cc, pos, vel, pref, n_peds, cfg, dt, buf):
+    """What every pedestrian's PORCA velocity (N, 2) would be with no vehicle: shared by every
+    position of the car that stays out of that pedestrian's reach (:func:`vehicle_in_reach`
+    with ``cc.range_sq``)."""
     none = np.empty((0, 2))
-    patience = np.ones(n_peds)
     out = np.empty((n_peds, 2))
-    ranges = np.empty(n_peds)
     for i in range(n_peds):
-        ranges[i] = _pedestrian_velocity(i, pos, vel, pref, patience, n_peds, none, none, np.empty(0), obstacles,
-                                         cfg, dt, lines, scratch, nb, nb_d, result)
-        out[i, 0], out[i, 1] = result[0], result[1]
-    return out, ranges
-
-
-@njit(cache=True)
-def pedestrian_velocity(i, pos, vel, pref, n_peds, veh_pos, veh_vel, veh_r, obstacles, cfg, dt):
-    """Pedestrian ``i``'s PORCA velocity (vx, vy) at patience 1, everybody as they are (the
-    velocity :func:`crowd_step` gives it from the same state)."""
-    lines, scratch, nb, nb_d, result = _buffers(obstacles.point.shape[0], cfg, veh_pos.shape[0])
-    patience = np.ones(n_peds)
-    _pedestrian_velocity(i, pos, vel, pref, patience, n_peds, veh_pos, veh_vel, veh_r, obstacles, cfg, dt,
-                         lines, scratch, nb, nb_d, result)
-    return result[0], result[1]
+        out[i, 0], out[i, 1] = pedestrian_velocity(i, cc, pos, vel, pref, n_peds, none, none, np.empty(0), cfg, dt, buf)
+    return out
 
 
 @njit(cache=True)
@@ -293,12 +349,13 @@ def crowd_step(pos, vel, pref, patience, n_peds, veh_pos, veh_vel, veh_r,
     :meth:`PorcaParams.as_array`.  All new velocities are computed from the old state, then
     every pedestrian moves by v dt.
     """
-    lines, scratch, nb, nb_d, result = _buffers(obstacles.point.shape[0], cfg, veh_pos.shape[0])
+    cc = crowd_constraints(pos, vel, n_peds, obstacles, cfg, dt)
+    buf = solve_buffers(obstacles.point.shape[0], cfg, veh_pos.shape[0])
     new_vel = np.empty((n_peds, 2))
     for i in range(n_peds):
-        _pedestrian_velocity(i, pos, vel, pref, patience, n_peds, veh_pos, veh_vel, veh_r,
-                             obstacles, cfg, dt, lines, scratch, nb, nb_d, result)
-        new_vel[i, 0], new_vel[i, 1] = result[0], result[1]
+        patience[i] = _solve_pedestrian(i, cc, pos, vel, pref[i, 0], pref[i, 1], patience[i], n_peds, veh_pos,
+                                        veh_vel, veh_r, cfg, dt, buf)
+        new_vel[i, 0], new_vel[i, 1] = buf.result[0], buf.result[1]
     for i in range(n_peds):
         vel[i, 0], vel[i, 1] = new_vel[i, 0], new_vel[i, 1]
         pos[i, 0] += new_vel[i, 0] * dt
@@ -359,14 +416,12 @@ def pedestrian_responses(i, prefs, pos, vel, patience, n_peds, veh_pos, veh_vel,
                          obstacles, cfg, dt):
     """PORCA velocity (G, 2) of pedestrian ``i`` for each candidate preferred velocity in
     ``prefs`` (G, 2), everybody else as they are: the attentive prediction of the belief."""
-    lines, scratch, nb, nb_d, result = _buffers(obstacles.point.shape[0], cfg, veh_pos.shape[0])
-    pref = np.zeros_like(pos)
+    cc = _no_constraints(n_peds, obstacles.point.shape[0], cfg)
+    _pedestrian_constraints(i, pos, vel, n_peds, obstacles, cfg, dt, cc)
+    buf = solve_buffers(obstacles.point.shape[0], cfg, veh_pos.shape[0])
     out = np.empty((prefs.shape[0], 2))
     for g in range(prefs.shape[0]):
-        pref[i, 0], pref[i, 1] = prefs[g, 0], prefs[g, 1]
-        keep = patience[i]
-        _pedestrian_velocity(i, pos, vel, pref, patience, n_peds, veh_pos, veh_vel, veh_r,
-                             obstacles, cfg, dt, lines, scratch, nb, nb_d, result)
-        patience[i] = keep
-        out[g, 0], out[g, 1] = result[0], result[1]
+        _solve_pedestrian(i, cc, pos, vel, prefs[g, 0], prefs[g, 1], patience[i], n_peds, veh_pos, veh_vel, veh_r,
+                          cfg, dt, buf)
+        out[g, 0], out[g, 1] = buf.result[0], buf.result[1]
     return out
