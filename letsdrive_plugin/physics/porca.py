@@ -132,15 +132,17 @@ def _insert_neighbour(nb, nb_d, k, cap, j, d):
 
 
 @njit(cache=True)
-def _pedestrian_neighbours(i, pos, n_peds, cfg, nb, nb_d):
-    """The nearest pedestrians of pedestrian ``i`` (at most ``max_neighbors`` within
-    ``neighbor_dist``) into nb[:k], by squared distance nb_d; returns k and the squared
-    distance within which a vehicle disc's edge would join them."""
+def _pedestrian_neighbours(i, pos, candidates, n_cand, cfg, nb, nb_d):
+    """The nearest pedestrians of pedestrian ``i`` among ``candidates[:n_cand]`` (ascending
+    indices; every pedestrian within ``neighbor_dist`` must be one) -- at most
+    ``max_neighbors`` within ``neighbor_dist`` -- into nb[:k], by squared distance nb_d;
+    returns k and the squared distance within which a vehicle disc's edge would join them."""
     px, py = pos[i, 0], pos[i, 1]
     cap = int(cfg[P_MAXN])
     range_sq = cfg[P_NDIST] * cfg[P_NDIST]
     k = 0
-    for j in range(n_peds):
+    for c in range(n_cand):
+        j = candidates[c]
         if j != i:
             dx, dy = pos[j, 0] - px, pos[j, 1] - py
             d = dx * dx + dy * dy
@@ -149,6 +151,50 @@ def _pedestrian_neighbours(i, pos, n_peds, cfg, nb, nb_d):
                 if k == cap:
                     range_sq = nb_d[k - 1]
     return k, range_sq
+
+
+# From this many pedestrians on, neighbours come from a grid of neighbor_dist cells instead of
+# a scan of everybody (measured: the scan wins below it, BENCHMARKS.md).
+GRID_FROM = 64
+
+
+@njit(cache=True)
+def _cells(pos, n_peds, size):
+    """Counting sort of the pedestrians into square cells of ``size``: (x0, y0, columns, rows,
+    starts (cells + 1,), members (n,)), each cell's members in ascending index order."""
+    x0, y0 = pos[:n_peds, 0].min(), pos[:n_peds, 1].min()
+    cols = int((pos[:n_peds, 0].max() - x0) / size) + 1
+    rows = int((pos[:n_peds, 1].max() - y0) / size) + 1
+    cell = np.empty(n_peds, np.int64)
+    starts = np.zeros(cols * rows + 1, np.int64)
+    for i in range(n_peds):
+        cell[i] = int((pos[i, 1] - y0) / size) * cols + int((pos[i, 0] - x0) / size)
+        starts[cell[i] + 1] += 1
+    for c in range(cols * rows):
+        starts[c + 1] += starts[c]
+    fill = starts[:-1].copy()
+    members = np.empty(n_peds, np.int64)
+    for i in range(n_peds):
+        members[fill[cell[i]]] = i
+        fill[cell[i]] += 1
+    return x0, y0, cols, rows, starts, members
+
+
+@njit(cache=True)
+def _near(i, pos, cells, size, out):
+    """The pedestrians in the 3 x 3 cells around pedestrian ``i``'s into ``out``, ascending;
+    returns how many."""
+    x0, y0, cols, rows, starts, members = cells
+    cx, cy = int((pos[i, 0] - x0) / size), int((pos[i, 1] - y0) / size)
+    n = 0
+    for gy in range(max(cy - 1, 0), min(cy + 2, rows)):
+        for gx in range(max(cx - 1, 0), min(cx + 2, cols)):
+            c = gy * cols + gx
+            for m in range(starts[c], starts[c + 1]):
+                out[n] = members[m]
+                n += 1
+    out[:n].sort()
+    return n
 
 
 @njit(cache=True)
@@ -194,11 +240,11 @@ def _no_constraints(n_peds, n_obstacle_vertices, cfg):
 
 
 @njit(cache=True)
-def _pedestrian_constraints(i, pos, vel, n_peds, obstacles, cfg, dt, cc):
-    """Row ``i`` of ``cc``."""
+def _pedestrian_constraints(i, pos, vel, candidates, n_cand, obstacles, cfg, dt, cc):
+    """Row ``i`` of ``cc``, its neighbours among ``candidates[:n_cand]``."""
     px, py, vx, vy = pos[i, 0], pos[i, 1], vel[i, 0], vel[i, 1]
     r = cfg[P_RADIUS]
-    cc.k[i], cc.range_sq[i] = _pedestrian_neighbours(i, pos, n_peds, cfg, cc.nb[i], cc.nb_d[i])
+    cc.k[i], cc.range_sq[i] = _pedestrian_neighbours(i, pos, candidates, n_cand, cfg, cc.nb[i], cc.nb_d[i])
     cc.n_obs[i] = obstacle_lines(px, py, vx, vy, r, cfg[P_VMAX], cfg[P_TAU_OBST], obstacles, cc.obs_lines[i], 0)
     for q in range(cc.k[i]):
         j = cc.nb[i, q]
@@ -210,8 +256,16 @@ def _pedestrian_constraints(i, pos, vel, n_peds, obstacles, cfg, dt, cc):
 def crowd_constraints(pos, vel, n_peds, obstacles, cfg, dt):
     """:class:`CrowdConstraints` of the first ``n_peds`` pedestrians."""
     cc = _no_constraints(n_peds, obstacles.point.shape[0], cfg)
+    everybody = np.arange(n_peds)
+    if n_peds < GRID_FROM:
+        for i in range(n_peds):
+            _pedestrian_constraints(i, pos, vel, everybody, n_peds, obstacles, cfg, dt, cc)
+        return cc
+    size = max(cfg[P_NDIST], 1e-3)
+    cells = _cells(pos, n_peds, size)
+    near = np.empty(n_peds, np.int64)
     for i in range(n_peds):
-        _pedestrian_constraints(i, pos, vel, n_peds, obstacles, cfg, dt, cc)
+        _pedestrian_constraints(i, pos, vel, near, _near(i, pos, cells, size, near), obstacles, cfg, dt, cc)
     return cc
 
 
@@ -417,7 +471,7 @@ def pedestrian_responses(i, prefs, pos, vel, patience, n_peds, veh_pos, veh_vel,
     """PORCA velocity (G, 2) of pedestrian ``i`` for each candidate preferred velocity in
     ``prefs`` (G, 2), everybody else as they are: the attentive prediction of the belief."""
     cc = _no_constraints(n_peds, obstacles.point.shape[0], cfg)
-    _pedestrian_constraints(i, pos, vel, n_peds, obstacles, cfg, dt, cc)
+    _pedestrian_constraints(i, pos, vel, np.arange(n_peds), n_peds, obstacles, cfg, dt, cc)
     buf = solve_buffers(obstacles.point.shape[0], cfg, veh_pos.shape[0])
     out = np.empty((prefs.shape[0], 2))
     for g in range(prefs.shape[0]):
