@@ -43,6 +43,14 @@ def test_training_lowers_the_loss_and_resumes(checkpoint, tmp_path):
     assert again["epochs_run"] == 3 and again["best"]["val_loss"] == pytest.approx(result["best"]["val_loss"], abs=1e-6)
 
 
+def test_balanced_acceleration_loss_is_recorded_and_not_mixed_on_resume(tmp_path):
+    result = train(DATA, tmp_path, "tiny", epochs=1, progress=False, balance_accel=True)
+    assert json.loads((tmp_path / "manifest.json").read_text())["training"]["balance_accel"] is True
+    assert result["training"]["balance_accel"] is True
+    with pytest.raises(UserError, match="another architecture, dataset or loss"):
+        train(DATA, tmp_path, "tiny", epochs=2, progress=False)
+
+
 def test_a_checkpoint_round_trips_and_bad_ones_are_one_clear_error(checkpoint, tmp_path):
     out, _ = checkpoint
     net, manifest = load_checkpoint(out)

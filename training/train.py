@@ -6,7 +6,9 @@ classes, cross-entropy on the three accelerations, mean squared error on the val
 (2 steer + accel + value) / 4.  Adam, the learning rate cut by 0.3 when the validation loss
 stalls for two epochs, early stopping after ``patience`` epochs without improvement.  The
 validation split is by drive, never by sample.  Only collision-free drives, as the authors,
-unless ``collision_free=False``.
+unless ``collision_free=False``.  ``balance_accel`` weights the acceleration classes by the
+inverse of their frequency in the training split (the expert maintains speed in about 60 % of
+its decisions and decelerates in under 20 %: unweighted, the argmax policy never brakes).
 
 An output folder holds the best epoch's checkpoint (``model.pt`` + ``manifest.json``,
 :mod:`letsdrive_plugin.nets.checkpoint`), ``metrics.csv`` (one row per epoch), ``curves.png``
@@ -53,10 +55,10 @@ def split_by_drive(maps: np.ndarray, seeds: np.ndarray, val_fraction: float, see
     return np.flatnonzero(~is_val), np.flatnonzero(is_val)
 
 
-def _losses(net, images, steer, accel, value, torch):
+def _losses(net, images, steer, accel, value, torch, accel_weights=None):
     s, a, v = net(images)
     ce = torch.nn.functional.cross_entropy
-    parts = (ce(s, steer), ce(a, accel), torch.mean((v - value) ** 2))
+    parts = (ce(s, steer), ce(a, accel, weight=accel_weights), torch.mean((v - value) ** 2))
     return (2 * parts[0] + parts[1] + parts[2]) / 4, (s, a, v)
 
 
@@ -83,7 +85,7 @@ def plot_curves(rows: list[dict], path: Path) -> None:
 
 def train(data: Path, out: Path, arch: str = "tiny", epochs: int = 50, batch: int = 128, lr: float = 1e-3,
           seed: int = 0, val_fraction: float = 0.1, patience: int = 5, collision_free: bool = True,
-          threads: int = 1, progress: bool = True) -> dict:
+          threads: int = 1, progress: bool = True, balance_accel: bool = False) -> dict:
     """Train (or resume) a net; returns the best epoch's metrics."""
     import torch
     from tqdm import tqdm
@@ -106,6 +108,10 @@ def train(data: Path, out: Path, arch: str = "tiny", epochs: int = 50, batch: in
     steer = torch.from_numpy(samples["steer_bin"].astype(np.int64))
     accel = torch.from_numpy(samples["acc_id"].astype(np.int64))
     value = torch.from_numpy(samples["value"].astype(np.float32) / VALUE_SCALE)
+    weights = None
+    if balance_accel:
+        counts = torch.bincount(accel[torch.from_numpy(train_idx)], minlength=3).clamp(min=1).float()
+        weights = counts.sum() / (len(counts) * counts)
     net = make_net(arch)
     opt = torch.optim.Adam(net.parameters(), lr=lr)
     sched = torch.optim.lr_scheduler.ReduceLROnPlateau(opt, factor=0.3, patience=2, threshold=1e-2)
@@ -115,8 +121,9 @@ def train(data: Path, out: Path, arch: str = "tiny", epochs: int = 50, batch: in
     rng = torch.Generator().manual_seed(seed)
     if state_file.exists():
         state = torch.load(state_file, weights_only=False)
-        if state["arch"] != arch or state["dataset"] != dataset_hash(data):
-            raise UserError(f"{out} holds a run of another architecture or dataset; use a new --out")
+        if (state["arch"], state["dataset"], state.get("balance_accel", False)) != (arch, dataset_hash(data),
+                                                                                     balance_accel):
+            raise UserError(f"{out} holds a run of another architecture, dataset or loss; use a new --out")
         net.load_state_dict(state["net"])
         opt.load_state_dict(state["opt"])
         sched.load_state_dict(state["sched"])
@@ -126,7 +133,7 @@ def train(data: Path, out: Path, arch: str = "tiny", epochs: int = 50, batch: in
                         "train_samples": len(train_idx), "val_samples": len(val_idx),
                         "collision_free": collision_free},
             "training": {"arch": arch, "batch": batch, "lr": lr, "seed": seed, "val_fraction": val_fraction,
-                         "epochs": epochs, "patience": patience}}
+                         "epochs": epochs, "patience": patience, "balance_accel": balance_accel}}
     for epoch in range(start, epochs + 1):
         if stale >= patience:
             break
@@ -138,7 +145,7 @@ def train(data: Path, out: Path, arch: str = "tiny", epochs: int = 50, batch: in
                    file=sys.stderr, leave=False, dynamic_ncols=True)
         for i in bar:
             b = order[i:i + batch]
-            loss, _ = _losses(net, images[b], steer[b], accel[b], value[b], torch)
+            loss, _ = _losses(net, images[b], steer[b], accel[b], value[b], torch, weights)
             opt.zero_grad()
             loss.backward()
             opt.step()
@@ -147,7 +154,7 @@ def train(data: Path, out: Path, arch: str = "tiny", epochs: int = 50, batch: in
         net.eval()
         with torch.no_grad():
             v = torch.from_numpy(val_idx)
-            val_loss, (s, a, pv) = _losses(net, images[v], steer[v], accel[v], value[v], torch)
+            val_loss, (s, a, pv) = _losses(net, images[v], steer[v], accel[v], value[v], torch, weights)
         row = {"epoch": epoch, "train_loss": total / count, "val_loss": float(val_loss),
                "val_steer_acc": float((s.argmax(1) == steer[v]).float().mean()),
                "val_accel_acc": float((a.argmax(1) == accel[v]).float().mean()),
@@ -161,7 +168,8 @@ def train(data: Path, out: Path, arch: str = "tiny", epochs: int = 50, batch: in
         else:
             stale += 1
         tmp = out / "last.pt.tmp"
-        torch.save({"arch": arch, "dataset": info["dataset"]["hash"], "net": net.state_dict(), "opt": opt.state_dict(),
+        torch.save({"arch": arch, "dataset": info["dataset"]["hash"], "balance_accel": balance_accel,
+                    "net": net.state_dict(), "opt": opt.state_dict(),
                     "sched": sched.state_dict(), "rng": rng.get_state(), "rows": rows, "best": best, "stale": stale,
                     "epoch": epoch}, tmp)
         os.replace(tmp, state_file)
@@ -189,6 +197,8 @@ def main_args(p) -> None:
     p.add_argument("--seed", type=int, default=0, help="seed of the split, the initial weights and the batches")
     p.add_argument("--patience", type=int, default=5, help="epochs without a better validation loss before stopping")
     p.add_argument("--all-drives", action="store_true", help="train on drives with collisions too")
+    p.add_argument("--balance-accel", action="store_true",
+                   help="weight the acceleration classes by their inverse frequency (the argmax policy then brakes)")
     p.add_argument("--workers", type=int, default=1, help="torch threads (default 1)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar and no per-epoch line on stderr")
 
@@ -200,6 +210,6 @@ def run(args) -> int:
         raise UserError(f"--arch {args.arch!r}: choose from {', '.join(ARCHS)}")
     result = train(Path(args.data), Path(args.out), args.arch, args.epochs, args.batch, args.lr, args.seed,
                    patience=args.patience, collision_free=not args.all_drives, threads=args.workers,
-                   progress=not args.no_progress)
+                   progress=not args.no_progress, balance_accel=args.balance_accel)
     print(json.dumps(result))
     return 0
