@@ -5,11 +5,7 @@ import pytest
 
 from letsdrive_plugin.physics.orca import agent_line
 from letsdrive_plugin.physics.porca import (
-    GRID_FROM,
     PorcaParams,
-    _no_constraints,
-    _pedestrian_constraints,
-    crowd_constraints,
     crowd_step,
     pedestrian_responses,
     pedestrian_share,
@@ -115,22 +111,3 @@ def test_the_car_keeps_its_preferred_velocity_in_its_cone_and_yields_to_a_pedest
     assert np.linalg.norm(ahead) < 1.0
 
 
-@pytest.mark.parametrize("n", [GRID_FROM, 200])
-def test_grid_neighbours_are_the_scans(n):
-    """From GRID_FROM pedestrians on, neighbours come from a cell grid: the same neighbours in
-    the same order, so the same lines and velocities, as scanning everybody."""
-    from sumo_scenarios import load_scenario
-
-    obstacles = load_scenario("cross-10").obstacles
-    cfg = PorcaParams().as_array()
-    rng = np.random.default_rng(n)
-    pos, vel = rng.uniform(-20, 20, (n, 2)), rng.normal(0, 1, (n, 2))
-    grid = crowd_constraints(pos, vel, n, obstacles, cfg, 0.1)
-    scan = _no_constraints(n, obstacles.point.shape[0], cfg)
-    for i in range(n):
-        _pedestrian_constraints(i, pos, vel, np.arange(n), n, obstacles, cfg, 0.1, scan)
-    assert np.array_equal(grid.k, scan.k) and grid.k.sum() > 2 * n
-    for i in range(n):
-        k = grid.k[i]
-        assert np.array_equal(grid.nb[i, :k], scan.nb[i, :k]) and np.array_equal(grid.ped_lines[i, :k], scan.ped_lines[i, :k])
-    assert np.array_equal(grid.range_sq, scan.range_sq)

@@ -132,17 +132,16 @@ def _insert_neighbour(nb, nb_d, k, cap, j, d):
 
 
 @njit(cache=True)
-def _pedestrian_neighbours(i, pos, candidates, n_cand, cfg, nb, nb_d):
-    """The nearest pedestrians of pedestrian ``i`` among ``candidates[:n_cand]`` (ascending
-    indices; every pedestrian within ``neighbor_dist`` must be one) -- at most
-    ``max_neighbors`` within ``neighbor_dist`` -- into nb[:k], by squared distance nb_d;
-    returns k and the squared distance within which a vehicle disc's edge would join them."""
+def _pedestrian_neighbours(i, pos, n_peds, cfg, nb, nb_d):
+    """The nearest pedestrians of pedestrian ``i`` (at most ``max_neighbors`` within
+    ``neighbor_dist``) into nb[:k], by squared distance nb_d; returns k and the squared
+    distance within which a vehicle disc's edge would join them.  A scan of everybody: at 200
+    pedestrians it still beat a grid of neighbor_dist cells (BENCHMARKS.md)."""
     px, py = pos[i, 0], pos[i, 1]
     cap = int(cfg[P_MAXN])
     range_sq = cfg[P_NDIST] * cfg[P_NDIST]
     k = 0
-    for c in range(n_cand):
-        j = candidates[c]
+    for j in range(n_peds):
         if j != i:
             dx, dy = pos[j, 0] - px, pos[j, 1] - py
             d = dx * dx + dy * dy
@@ -151,50 +150,6 @@ def _pedestrian_neighbours(i, pos, candidates, n_cand, cfg, nb, nb_d):
                 if k == cap:
                     range_sq = nb_d[k - 1]
     return k, range_sq
-
-
-# From this many pedestrians on, neighbours come from a grid of neighbor_dist cells instead of
-# a scan of everybody (measured: the scan wins below it, BENCHMARKS.md).
-GRID_FROM = 64
-
-
-@njit(cache=True)
-def _cells(pos, n_peds, size):
-    """Counting sort of the pedestrians into square cells of ``size``: (x0, y0, columns, rows,
-    starts (cells + 1,), members (n,)), each cell's members in ascending index order."""
-    x0, y0 = pos[:n_peds, 0].min(), pos[:n_peds, 1].min()
-    cols = int((pos[:n_peds, 0].max() - x0) / size) + 1
-    rows = int((pos[:n_peds, 1].max() - y0) / size) + 1
-    cell = np.empty(n_peds, np.int64)
-    starts = np.zeros(cols * rows + 1, np.int64)
-    for i in range(n_peds):
-        cell[i] = int((pos[i, 1] - y0) / size) * cols + int((pos[i, 0] - x0) / size)
-        starts[cell[i] + 1] += 1
-    for c in range(cols * rows):
-        starts[c + 1] += starts[c]
-    fill = starts[:-1].copy()
-    members = np.empty(n_peds, np.int64)
-    for i in range(n_peds):
-        members[fill[cell[i]]] = i
-        fill[cell[i]] += 1
-    return x0, y0, cols, rows, starts, members
-
-
-@njit(cache=True)
-def _near(i, pos, cells, size, out):
-    """The pedestrians in the 3 x 3 cells around pedestrian ``i``'s into ``out``, ascending;
-    returns how many."""
-    x0, y0, cols, rows, starts, members = cells
-    cx, cy = int((pos[i, 0] - x0) / size), int((pos[i, 1] - y0) / size)
-    n = 0
-    for gy in range(max(cy - 1, 0), min(cy + 2, rows)):
-        for gx in range(max(cx - 1, 0), min(cx + 2, cols)):
-            c = gy * cols + gx
-            for m in range(starts[c], starts[c + 1]):
-                out[n] = members[m]
-                n += 1
-    out[:n].sort()
-    return n
 
 
 @njit(cache=True)
@@ -239,41 +194,33 @@ def _no_constraints(n_peds, n_obstacle_vertices, cfg):
                             np.empty((n_peds, cap, 4)))
 
 
-@njit(cache=True)
-def _pedestrian_constraints(i, pos, vel, candidates, n_cand, obstacles, cfg, dt, cc):
-    """Row ``i`` of ``cc``, its neighbours among ``candidates[:n_cand]``."""
+@njit(cache=True, inline="always")
+def _pedestrian_constraints(i, row, pos, vel, n_peds, obstacles, cfg, dt, cc):
+    """Pedestrian ``i``'s car-free constraints into row ``row`` of ``cc``."""
     px, py, vx, vy = pos[i, 0], pos[i, 1], vel[i, 0], vel[i, 1]
     r = cfg[P_RADIUS]
-    cc.k[i], cc.range_sq[i] = _pedestrian_neighbours(i, pos, candidates, n_cand, cfg, cc.nb[i], cc.nb_d[i])
-    cc.n_obs[i] = obstacle_lines(px, py, vx, vy, r, cfg[P_VMAX], cfg[P_TAU_OBST], obstacles, cc.obs_lines[i], 0)
-    for q in range(cc.k[i]):
-        j = cc.nb[i, q]
+    cc.k[row], cc.range_sq[row] = _pedestrian_neighbours(i, pos, n_peds, cfg, cc.nb[row], cc.nb_d[row])
+    cc.n_obs[row] = obstacle_lines(px, py, vx, vy, r, cfg[P_VMAX], cfg[P_TAU_OBST], obstacles, cc.obs_lines[row], 0)
+    for q in range(cc.k[row]):
+        j = cc.nb[row, q]
         agent_line(vx, vy, pos[j, 0] - px, pos[j, 1] - py, vx - vel[j, 0], vy - vel[j, 1],
-                   2.0 * r, 1.0 / cfg[P_TAU], 1.0 / dt, 0.5, cc.ped_lines[i, q])
+                   2.0 * r, 1.0 / cfg[P_TAU], 1.0 / dt, 0.5, cc.ped_lines[row, q])
 
 
 @njit(cache=True)
 def crowd_constraints(pos, vel, n_peds, obstacles, cfg, dt):
     """:class:`CrowdConstraints` of the first ``n_peds`` pedestrians."""
     cc = _no_constraints(n_peds, obstacles.point.shape[0], cfg)
-    everybody = np.arange(n_peds)
-    if n_peds < GRID_FROM:
-        for i in range(n_peds):
-            _pedestrian_constraints(i, pos, vel, everybody, n_peds, obstacles, cfg, dt, cc)
-        return cc
-    size = max(cfg[P_NDIST], 1e-3)
-    cells = _cells(pos, n_peds, size)
-    near = np.empty(n_peds, np.int64)
     for i in range(n_peds):
-        _pedestrian_constraints(i, pos, vel, near, _near(i, pos, cells, size, near), obstacles, cfg, dt, cc)
+        _pedestrian_constraints(i, i, pos, vel, n_peds, obstacles, cfg, dt, cc)
     return cc
 
 
-@njit(cache=True)
-def _solve_pedestrian(i, cc, pos, vel, ox, oy, patience, n_peds, veh_pos, veh_vel, veh_r, cfg, dt, buf):
+@njit(cache=True, inline="always")
+def _solve_pedestrian(i, row, cc, pos, vel, ox, oy, patience, n_peds, veh_pos, veh_vel, veh_r, cfg, dt, buf):
     """Pedestrian ``i``'s PORCA velocity into ``buf.result``, for preferred velocity (ox, oy)
-    and patience in (0, 1], from its car-free constraints ``cc`` and the vehicle's discs (C may
-    be 0); returns its new patience."""
+    and patience in (0, 1], from its car-free constraints (row ``row`` of ``cc``) and the
+    vehicle's discs (C may be 0); returns its new patience."""
     lines, scratch, nb, nb_d, result = buf
     px, py = pos[i, 0], pos[i, 1]
     vx, vy = vel[i, 0], vel[i, 1]
@@ -282,9 +229,9 @@ def _solve_pedestrian(i, cc, pos, vel, ox, oy, patience, n_peds, veh_pos, veh_ve
     cap = int(cfg[P_MAXN])
     # Neighbours: pedestrians j < n_peds, vehicle discs encoded as n_peds + k.  Discs join the
     # pedestrians' sorted list; the pedestrians keep their order (and so their lines' order).
-    k, range_sq = cc.k[i], cc.range_sq[i]
+    k, range_sq = cc.k[row], cc.range_sq[row]
     for q in range(k):
-        nb[q], nb_d[q] = cc.nb[i, q], cc.nb_d[i, q]
+        nb[q], nb_d[q] = cc.nb[row, q], cc.nb_d[row, q]
     n_disc = veh_pos.shape[0]
     has_vehicle = False
     for c in range(n_disc):
@@ -317,8 +264,8 @@ def _solve_pedestrian(i, cc, pos, vel, ox, oy, patience, n_peds, veh_pos, veh_ve
                 side = 1.0 if lateral >= 0.0 else -1.0
                 ox, oy = -uy * side * cfg[P_SIDE_V], ux * side * cfg[P_SIDE_V]
 
-    n = cc.n_obs[i]
-    lines[:n] = cc.obs_lines[i, :n]
+    n = cc.n_obs[row]
+    lines[:n] = cc.obs_lines[row, :n]
     pref_sp = math.sqrt(ox * ox + oy * oy)
     if pref_sp > 0.05 and patience > cfg[P_NOBACK]:
         # No walking backwards: v . v_pref >= 0 (a hard line through the origin).
@@ -332,7 +279,7 @@ def _solve_pedestrian(i, cc, pos, vel, ox, oy, patience, n_peds, veh_pos, veh_ve
             break
         j = nb[q]
         if j < n_peds:
-            lines[n] = cc.ped_lines[i, ped]
+            lines[n] = cc.ped_lines[row, ped]
             ped += 1
         else:
             c = j - n_peds
@@ -376,7 +323,8 @@ def pedestrian_velocity(i, cc, pos, vel, pref, n_peds, veh_pos, veh_vel, veh_r, 
     """Pedestrian ``i``'s PORCA velocity (vx, vy) at patience 1 against the vehicle's discs,
     from the crowd's :class:`CrowdConstraints` ``cc``: the velocity :func:`crowd_step` gives it
     from the same state.  ``buf``: :func:`solve_buffers` with room for the discs."""
-    _solve_pedestrian(i, cc, pos, vel, pref[i, 0], pref[i, 1], 1.0, n_peds, veh_pos, veh_vel, veh_r, cfg, dt, buf)
+    _solve_pedestrian(i, i, cc, pos, vel, pref[i, 0], pref[i, 1], 1.0, n_peds, veh_pos, veh_vel, veh_r, cfg, dt,
+                      buf)
     return buf.result[0], buf.result[1]
 
 
@@ -403,11 +351,13 @@ def crowd_step(pos, vel, pref, patience, n_peds, veh_pos, veh_vel, veh_r,
     :meth:`PorcaParams.as_array`.  All new velocities are computed from the old state, then
     every pedestrian moves by v dt.
     """
-    cc = crowd_constraints(pos, vel, n_peds, obstacles, cfg, dt)
+    # One row of constraints, reused pedestrian after pedestrian: it stays in cache.
+    cc = _no_constraints(1, obstacles.point.shape[0], cfg)
     buf = solve_buffers(obstacles.point.shape[0], cfg, veh_pos.shape[0])
     new_vel = np.empty((n_peds, 2))
     for i in range(n_peds):
-        patience[i] = _solve_pedestrian(i, cc, pos, vel, pref[i, 0], pref[i, 1], patience[i], n_peds, veh_pos,
+        _pedestrian_constraints(i, 0, pos, vel, n_peds, obstacles, cfg, dt, cc)
+        patience[i] = _solve_pedestrian(i, 0, cc, pos, vel, pref[i, 0], pref[i, 1], patience[i], n_peds, veh_pos,
                                         veh_vel, veh_r, cfg, dt, buf)
         new_vel[i, 0], new_vel[i, 1] = buf.result[0], buf.result[1]
     for i in range(n_peds):
@@ -470,12 +420,12 @@ def pedestrian_responses(i, prefs, pos, vel, patience, n_peds, veh_pos, veh_vel,
                          obstacles, cfg, dt):
     """PORCA velocity (G, 2) of pedestrian ``i`` for each candidate preferred velocity in
     ``prefs`` (G, 2), everybody else as they are: the attentive prediction of the belief."""
-    cc = _no_constraints(n_peds, obstacles.point.shape[0], cfg)
-    _pedestrian_constraints(i, pos, vel, np.arange(n_peds), n_peds, obstacles, cfg, dt, cc)
+    cc = _no_constraints(1, obstacles.point.shape[0], cfg)
+    _pedestrian_constraints(i, 0, pos, vel, n_peds, obstacles, cfg, dt, cc)
     buf = solve_buffers(obstacles.point.shape[0], cfg, veh_pos.shape[0])
     out = np.empty((prefs.shape[0], 2))
     for g in range(prefs.shape[0]):
-        _solve_pedestrian(i, cc, pos, vel, prefs[g, 0], prefs[g, 1], patience[i], n_peds, veh_pos, veh_vel, veh_r,
+        _solve_pedestrian(i, 0, cc, pos, vel, prefs[g, 0], prefs[g, 1], patience[i], n_peds, veh_pos, veh_vel, veh_r,
                           cfg, dt, buf)
         out[g, 0], out[g, 1] = buf.result[0], buf.result[1]
     return out
