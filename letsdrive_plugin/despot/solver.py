@@ -12,12 +12,11 @@ Guidance (LeTS-Drive, paper eq. 5 and 6) is configuration, not a fork: a :class:
 supplies an action prior for new nodes and/or a value that replaces their default-policy
 lower bound, both for all new nodes of an expansion in one call.
 
-A *lazy* search gives the new nodes below the root only their (cheap) upper bounds at
-expansion, and their lower bounds (rollouts, or the value net) when a trial first takes the
-action leading to them: a node's lower bound is never below its default move's value, so the
-bounds stay valid, and with many actions (the 45 joint ones) most actions of a deep node are
-never taken and never paid for.  The root's actions are all bounded, so the final choice still
-sees every action.
+A *lazy* search gives new nodes only their (cheap) upper bounds at expansion, and their lower
+bounds (rollouts, or the value net) when a trial first takes the action leading to them: a
+node's lower bound is never below its own default move's value, so the bounds stay valid, and
+with many actions (the 45 joint ones) most actions of a node are never taken and never paid
+for.  The final choice is among the root's bounded actions and its default move.
 """
 from __future__ import annotations
 
@@ -63,8 +62,8 @@ class DespotConfig:
     c pi sqrt(N_b n_b) / (N_ba n_ba + 1) (RSS code); visit counts start at ``visit_init``.
     visit_bonus: 0 takes the root action with the best lower bound (when it beats the default
     move), as DESPOT does; w > 0 takes the best lower bound + w sqrt(N_a / N_root), the visit
-    count tie-break of LeTS-Drive's code (w = 0.5 there).  lazy: bound new nodes below the
-    root when a trial first takes the action leading to them (see the module's docstring)."""
+    count tie-break of LeTS-Drive's code (w = 0.5 there).  lazy: bound new nodes when a
+    trial first takes the action leading to them (see the module's docstring)."""
 
     scenarios: int = 500
     depth: int = 90
