@@ -26,7 +26,10 @@ class ModelParams:
     axle: the car's 3.6 / 0.8 / 0.95 m plus margins of 0.4 m ahead and 0.1 m elsewhere (the
     authors' RSS margin; with 0.25 m at the sides, pedestrians walking beside the car booked
     crashes the real footprint does not have, and the expert stood still among them: 100 paired
-    training drives took 8.8 +- 1.6 s longer at equal safety, ``results/README.md``).  in_front_deg / stop_dist / slow_dist: the smart rollout
+    training drives took 8.8 +- 1.6 s longer at equal safety, ``results/README.md``).  Buildings
+    are checked against the car's own footprint, and only while it moves: with the margins, a
+    joint planner that had steered within 0.1 m of a wall found every action a crash and stood
+    there until the timeout.  in_front_deg / stop_dist / slow_dist: the smart rollout
     policy; it brakes when the gap ahead of the bumper is below the braking distance plus
     ``stop_dist`` and holds 0.5-1.0 m/s within ``slow_dist`` more (the authors' fixed 3.5 / 5 m
     froze the car in our crowds).  motion_model: "porca" (default: on 4 drives 4 successes against 2 for "goal",
@@ -57,7 +60,8 @@ class ModelParams:
 
 SLOTS = ("dt", "speed_noise", "heading_noise", "lookahead", "goal_tolerance", "pos_res", "vel_res", "front", "rear",
          "half_width", "in_front", "stop_dist", "slow_dist", "crash", "crash_base", "time", "accel", "path_weight",
-         "wheelbase", "max_steer", "max_speed", "max_accel", "ped_radius", "gamma", "charge_accelerate")
+         "wheelbase", "max_steer", "max_speed", "max_accel", "ped_radius", "gamma", "charge_accelerate",
+         "body_front", "body_rear", "body_half_width")
 
 K_DT = SLOTS.index("dt")
 K_NOISE = SLOTS.index("speed_noise")
@@ -84,6 +88,7 @@ K_AMAX = SLOTS.index("max_accel")
 K_PED_R = SLOTS.index("ped_radius")
 K_GAMMA = SLOTS.index("gamma")
 K_ACC_UP = SLOTS.index("charge_accelerate")  # 1.0 charges Accelerate too
+K_BODY_FRONT, K_BODY_REAR, K_BODY_HW = (SLOTS.index(n) for n in ("body_front", "body_rear", "body_half_width"))
 
 
 def pack(params: ModelParams, rewards: Rewards, vehicle: VehicleParams, ped_radius: float, gamma: float) -> np.ndarray:
@@ -98,6 +103,7 @@ def pack(params: ModelParams, rewards: Rewards, vehicle: VehicleParams, ped_radi
         "wheelbase": vehicle.wheelbase, "max_steer": vehicle.max_steer, "max_speed": vehicle.max_speed,
         "max_accel": vehicle.max_accel, "ped_radius": ped_radius, "gamma": gamma,
         "charge_accelerate": float(rewards.charge_accelerate),
+        "body_front": vehicle.front, "body_rear": vehicle.rear, "body_half_width": vehicle.half_width,
     }
     if set(values) != set(SLOTS):
         raise AssertionError(f"pack() and SLOTS disagree: {sorted(set(values) ^ set(SLOTS))}")

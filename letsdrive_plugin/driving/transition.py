@@ -50,6 +50,9 @@ from .layout import (
 from .params import (
     K_ACC,
     K_ACC_UP,
+    K_BODY_FRONT,
+    K_BODY_HW,
+    K_BODY_REAR,
     K_CRASH,
     K_CRASH_BASE,
     K_DT,
@@ -262,7 +265,7 @@ def _outcome(row, idx, acc_id, ctx):
     if ctx.joint:
         d_path = math.hypot(path[idx, 0] - x, path[idx, 1] - y)
         reward -= prm[K_PATH] * d_path
-    crash = hits_building(x, y, yaw, prm[K_FRONT], prm[K_REAR], prm[K_HW], ctx.grid)
+    crash = v > 1e-3 and hits_building(x, y, yaw, prm[K_BODY_FRONT], prm[K_BODY_REAR], prm[K_BODY_HW], ctx.grid)
     if not crash and v > 1e-3:
         for j in range(n_peds):
             b = CAR_COLS + PED_COLS * j
