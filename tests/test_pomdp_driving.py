@@ -68,6 +68,21 @@ def test_reward_table():
     assert j.step(free, left, u)[1][0] < j.step(free, straight, u)[1][0] < -0.1 + 1e-9
 
 
+def test_a_car_within_the_margin_of_a_wall_may_drive_out_but_not_into_it():
+    """cross-10's north-east block reaches y = 5.0 in the clearance grid's 0.1 m cells: a car
+    heading west at y = 4.05 has its body just clear of it and its box with the search's margins
+    inside it."""
+    j = model(joint=True)
+    u = np.array([0.5])
+    straight, toward_wall = 7 * 3 + CUR, 0 * 3 + CUR  # the wall is on the car's right
+    inside = particle((12.0, 4.05, math.pi, 1.0))
+    assert not j.step(inside, straight, u)[3][0]
+    assert j.step(inside, toward_wall, u)[3][0]
+    assert not j.step(particle((12.0, 4.05, math.pi, 0.0)), straight, u)[3][0]  # waiting there
+    # Coming from outside the margins, the margin box is what counts.
+    assert j.step(particle((12.0, 3.7, math.pi, 1.0)), toward_wall, u)[3][0]  # its body would pass
+
+
 def test_bounds_are_ordered():
     m = model()
     rng = np.random.default_rng(0)

@@ -256,8 +256,18 @@ def _walk(row, targets, walking, ctx):
 
 
 @njit(cache=True)
-def _outcome(row, idx, acc_id, ctx):
-    """The step's (reward, observation, terminal) once everybody has moved."""
+def _near_building(row, ctx):
+    """Whether the car's box with the search's margins touches a building."""
+    prm = ctx.prm
+    return hits_building(row[CAR_X], row[CAR_Y], row[CAR_YAW], prm[K_FRONT], prm[K_REAR], prm[K_HW], ctx.grid)
+
+
+@njit(cache=True)
+def _outcome(row, idx, acc_id, was_near, ctx):
+    """The step's (reward, observation, terminal) once everybody has moved.  A moving car hits
+    a building when its box with the margins touches one, or, if it already did before the step
+    (``was_near``), when its own footprint does: a car that came within the margin of a wall may
+    still drive out, where otherwise every action, waiting included, would be a crash."""
     prm, n_peds, path, goal = ctx.prm, ctx.n_peds, ctx.path, ctx.goal
     x, y, yaw, v = row[CAR_X], row[CAR_Y], row[CAR_YAW], row[CAR_V]
     c, s = math.cos(yaw), math.sin(yaw)
@@ -265,7 +275,10 @@ def _outcome(row, idx, acc_id, ctx):
     if ctx.joint:
         d_path = math.hypot(path[idx, 0] - x, path[idx, 1] - y)
         reward -= prm[K_PATH] * d_path
-    crash = v > 1e-3 and hits_building(x, y, yaw, prm[K_BODY_FRONT], prm[K_BODY_REAR], prm[K_BODY_HW], ctx.grid)
+    if was_near:
+        crash = v > 1e-3 and hits_building(x, y, yaw, prm[K_BODY_FRONT], prm[K_BODY_REAR], prm[K_BODY_HW], ctx.grid)
+    else:
+        crash = hits_building(x, y, yaw, prm[K_FRONT], prm[K_REAR], prm[K_HW], ctx.grid)
     if not crash and v > 1e-3:
         for j in range(n_peds):
             b = CAR_COLS + PED_COLS * j
@@ -290,11 +303,12 @@ def advance(row, action, u, ctx):
     """Step one particle ``row`` in place by one decision; returns (reward, observation, terminal)."""
     noise = _uniforms(u, 2 + 2 * ctx.n_peds)
     targets, walking = _walk_targets(row, noise, ctx)
+    was_near = _near_building(row, ctx)
     idx, acc_id = _move_car(row, action, noise, ctx)
     if ctx.porca:  # attentive pedestrians by PORCA; the distracted ones walk on below
         _porca_pedestrians(row, ctx, ctx.prm[K_DT])
     _walk(row, targets, walking, ctx)
-    return _outcome(row, idx, acc_id, ctx)
+    return _outcome(row, idx, acc_id, was_near, ctx)
 
 
 @njit(cache=True)
@@ -327,6 +341,7 @@ def step_every_action(states, randoms, n_actions, ctx):
     for i in range(k):
         noise = _uniforms(randoms[i], 2 + 2 * ctx.n_peds)
         targets, walking = _walk_targets(states[i], noise, ctx)
+        was_near = _near_building(states[i], ctx)
         pos, vel, pref, slots = _crowd(states[i], ctx)
         m = slots.shape[0]
         if ctx.porca:
@@ -349,5 +364,5 @@ def step_every_action(states, randoms, n_actions, ctx):
                     moved[q, 0], moved[q, 1] = pos[q, 0] + vx * dt, pos[q, 1] + vy * dt
                 _place_attentive(row, slots, moved)
             _walk(row, targets, walking, ctx)
-            rewards[a, i], obs[a, i], term[a, i] = _outcome(row, idx, acc_id, ctx)
+            rewards[a, i], obs[a, i], term[a, i] = _outcome(row, idx, acc_id, was_near, ctx)
     return nxt, rewards, obs, term
