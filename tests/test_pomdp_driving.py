@@ -71,7 +71,8 @@ def test_reward_table():
 def test_a_car_within_the_margin_of_a_wall_may_drive_out_but_not_into_it():
     """cross-10's north-east block reaches y = 5.0 in the clearance grid's 0.1 m cells: a car
     heading west at y = 4.05 has its body just clear of it and its box with the search's margins
-    inside it."""
+    inside it: driving on along the wall is allowed, closing in is a crash (steering away too,
+    this close: the rear overhang swings out)."""
     j = model(joint=True)
     u = np.array([0.5])
     straight, toward_wall = 7 * 3 + CUR, 0 * 3 + CUR  # the wall is on the car's right

@@ -27,10 +27,9 @@ class ModelParams:
     authors' RSS margin; with 0.25 m at the sides, pedestrians walking beside the car booked
     crashes the real footprint does not have, and the expert stood still among them: 100 paired
     training drives took 8.8 +- 1.6 s longer at equal safety, ``results/README.md``).  A car
-    already within the margins of a building only crashes into it with its own footprint, and
-    only while moving (:func:`.transition._outcome`): otherwise a joint planner that had steered
-    within 0.1 m of a wall found every action a crash and stood there until the timeout; without
-    the margins, 4 of 38 joint drives scraped a wall.  in_front_deg / stop_dist / slow_dist: the smart rollout
+    already within the margins of a building only crashes into it by moving closer or touching
+    it (:func:`.transition._outcome`): otherwise a joint planner that had steered within 0.1 m of
+    a wall found every action a crash and stood there until the timeout.  in_front_deg / stop_dist / slow_dist: the smart rollout
     policy; it brakes when the gap ahead of the bumper is below the braking distance plus
     ``stop_dist`` and holds 0.5-1.0 m/s within ``slow_dist`` more (the authors' fixed 3.5 / 5 m
     froze the car in our crowds).  motion_model: "porca" (default: on 4 drives 4 successes against 2 for "goal",

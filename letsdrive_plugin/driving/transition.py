@@ -19,7 +19,7 @@ from numba import njit
 
 from sumo_scenarios.geometry import ClearanceGrid, Obstacles
 
-from ..physics.collision import hits_building
+from ..physics.collision import footprint_clearance, hits_building
 from ..physics.porca import (
     crowd_constraints,
     crowd_step,
@@ -256,18 +256,21 @@ def _walk(row, targets, walking, ctx):
 
 
 @njit(cache=True)
-def _near_building(row, ctx):
-    """Whether the car's box with the search's margins touches a building."""
-    prm = ctx.prm
-    return hits_building(row[CAR_X], row[CAR_Y], row[CAR_YAW], prm[K_FRONT], prm[K_REAR], prm[K_HW], ctx.grid)
+def _building_gap(row, ctx):
+    """Whether the car's box with the search's margins touches a building, and its own
+    footprint's clearance (m)."""
+    prm, x, y, yaw = ctx.prm, row[CAR_X], row[CAR_Y], row[CAR_YAW]
+    near = hits_building(x, y, yaw, prm[K_FRONT], prm[K_REAR], prm[K_HW], ctx.grid)
+    return near, footprint_clearance(x, y, yaw, prm[K_BODY_FRONT], prm[K_BODY_REAR], prm[K_BODY_HW], ctx.grid)
 
 
 @njit(cache=True)
-def _outcome(row, idx, acc_id, was_near, ctx):
-    """The step's (reward, observation, terminal) once everybody has moved.  A moving car hits
-    a building when its box with the margins touches one, or, if it already did before the step
-    (``was_near``), when its own footprint does: a car that came within the margin of a wall may
-    still drive out, where otherwise every action, waiting included, would be a crash."""
+def _outcome(row, idx, acc_id, gap_before, ctx):
+    """The step's (reward, observation, terminal) once everybody has moved.  The car hits a
+    building when its box with the search's margins touches one; a car whose box already did
+    before the step (``gap_before``: :func:`_building_gap`) only when it moves closer to it or
+    its own footprint touches it: it may drive out along or away from the wall, where otherwise
+    every action, waiting included, would be a crash."""
     prm, n_peds, path, goal = ctx.prm, ctx.n_peds, ctx.path, ctx.goal
     x, y, yaw, v = row[CAR_X], row[CAR_Y], row[CAR_YAW], row[CAR_V]
     c, s = math.cos(yaw), math.sin(yaw)
@@ -275,8 +278,10 @@ def _outcome(row, idx, acc_id, was_near, ctx):
     if ctx.joint:
         d_path = math.hypot(path[idx, 0] - x, path[idx, 1] - y)
         reward -= prm[K_PATH] * d_path
+    was_near, clear_before = gap_before
     if was_near:
-        crash = v > 1e-3 and hits_building(x, y, yaw, prm[K_BODY_FRONT], prm[K_BODY_REAR], prm[K_BODY_HW], ctx.grid)
+        clear = footprint_clearance(x, y, yaw, prm[K_BODY_FRONT], prm[K_BODY_REAR], prm[K_BODY_HW], ctx.grid)
+        crash = v > 1e-3 and (clear <= 0.0 or clear < clear_before)
     else:
         crash = hits_building(x, y, yaw, prm[K_FRONT], prm[K_REAR], prm[K_HW], ctx.grid)
     if not crash and v > 1e-3:
@@ -303,12 +308,12 @@ def advance(row, action, u, ctx):
     """Step one particle ``row`` in place by one decision; returns (reward, observation, terminal)."""
     noise = _uniforms(u, 2 + 2 * ctx.n_peds)
     targets, walking = _walk_targets(row, noise, ctx)
-    was_near = _near_building(row, ctx)
+    gap_before = _building_gap(row, ctx)
     idx, acc_id = _move_car(row, action, noise, ctx)
     if ctx.porca:  # attentive pedestrians by PORCA; the distracted ones walk on below
         _porca_pedestrians(row, ctx, ctx.prm[K_DT])
     _walk(row, targets, walking, ctx)
-    return _outcome(row, idx, acc_id, was_near, ctx)
+    return _outcome(row, idx, acc_id, gap_before, ctx)
 
 
 @njit(cache=True)
@@ -341,7 +346,7 @@ def step_every_action(states, randoms, n_actions, ctx):
     for i in range(k):
         noise = _uniforms(randoms[i], 2 + 2 * ctx.n_peds)
         targets, walking = _walk_targets(states[i], noise, ctx)
-        was_near = _near_building(states[i], ctx)
+        gap_before = _building_gap(states[i], ctx)
         pos, vel, pref, slots = _crowd(states[i], ctx)
         m = slots.shape[0]
         if ctx.porca:
@@ -364,5 +369,5 @@ def step_every_action(states, randoms, n_actions, ctx):
                     moved[q, 0], moved[q, 1] = pos[q, 0] + vx * dt, pos[q, 1] + vy * dt
                 _place_attentive(row, slots, moved)
             _walk(row, targets, walking, ctx)
-            rewards[a, i], obs[a, i], term[a, i] = _outcome(row, idx, acc_id, was_near, ctx)
+            rewards[a, i], obs[a, i], term[a, i] = _outcome(row, idx, acc_id, gap_before, ctx)
     return nxt, rewards, obs, term

@@ -52,17 +52,24 @@ def footprint_outline(x, y, yaw, front, rear, half_width, step):
 
 
 @njit(cache=True)
-def hits_building(x, y, yaw, front, rear, half_width, grid):
-    """True if any outline point of the footprint lies inside a building of the
-    :class:`~sumo_scenarios.geometry.ClearanceGrid`.  Points beyond the map square are free:
-    leaving the map ends a drive by itself."""
+def footprint_clearance(x, y, yaw, front, rear, half_width, grid):
+    """Smallest clearance (m) from buildings of the footprint's outline points in the
+    :class:`~sumo_scenarios.geometry.ClearanceGrid` (0: inside one).  Points beyond the map
+    square are free: leaving the map ends a drive by itself."""
     half = grid.half
     pts = footprint_outline(x, y, yaw, front, rear, half_width, OUTLINE_STEP)
+    least = np.inf
     for i in range(pts.shape[0]):
         px, py = pts[i, 0], pts[i, 1]
-        if abs(px) < half and abs(py) < half and clearance_lookup(grid, px, py) <= 0.0:
-            return True
-    return False
+        if abs(px) < half and abs(py) < half:
+            least = min(least, clearance_lookup(grid, px, py))
+    return least
+
+
+@njit(cache=True)
+def hits_building(x, y, yaw, front, rear, half_width, grid):
+    """True if any outline point of the footprint lies inside a building."""
+    return footprint_clearance(x, y, yaw, front, rear, half_width, grid) <= 0.0
 
 
 def car_discs(x: float, y: float, yaw: float, v: float, offsets: np.ndarray, radii: np.ndarray):
