@@ -52,10 +52,11 @@ def footprint_outline(x, y, yaw, front, rear, half_width, step):
 
 
 @njit(cache=True)
-def footprint_clearance(x, y, yaw, front, rear, half_width, grid):
+def footprint_clearance(x, y, yaw, front, rear, half_width, grid, enough=-np.inf):
     """Smallest clearance (m) from buildings of the footprint's outline points in the
-    :class:`~sumo_scenarios.geometry.ClearanceGrid` (0: inside one).  Points beyond the map
-    square are free: leaving the map ends a drive by itself."""
+    :class:`~sumo_scenarios.geometry.ClearanceGrid` (0: inside one), or the first one at or
+    below ``enough``.  Points beyond the map square are free: leaving the map ends a drive by
+    itself."""
     half = grid.half
     pts = footprint_outline(x, y, yaw, front, rear, half_width, OUTLINE_STEP)
     least = np.inf
@@ -63,13 +64,15 @@ def footprint_clearance(x, y, yaw, front, rear, half_width, grid):
         px, py = pts[i, 0], pts[i, 1]
         if abs(px) < half and abs(py) < half:
             least = min(least, clearance_lookup(grid, px, py))
+            if least <= enough:
+                break
     return least
 
 
 @njit(cache=True)
 def hits_building(x, y, yaw, front, rear, half_width, grid):
     """True if any outline point of the footprint lies inside a building."""
-    return footprint_clearance(x, y, yaw, front, rear, half_width, grid) <= 0.0
+    return footprint_clearance(x, y, yaw, front, rear, half_width, grid, 0.0) <= 0.0
 
 
 def car_discs(x: float, y: float, yaw: float, v: float, offsets: np.ndarray, radii: np.ndarray):
