@@ -9,8 +9,8 @@ from letsdrive_plugin.sim.drive import DriveConfig, run_drive
 
 RESULTS = Path(__file__).parent.parent / "results"
 TABLE = RESULTS / "train-table" / "episodes.jsonl"
-# The joint planner's rows before its search went lazy; their config says so.
-EAGER_JOINT = RESULTS / "earlier" / "train-table-joint-eager" / "episodes.jsonl"
+# The joint planner's lazy search under a trial budget.
+JOINT = RESULTS / "joint-lazy-trials10" / "episodes.jsonl"
 SAME = ("outcome", "time", "decelerations", "decisions", "path_length", "ped_collisions", "building_collisions",
         "mean_peds_near", "start_arm", "goal_arm")
 
@@ -27,7 +27,7 @@ def _row(rows: Path, planner: str, map_name: str, seed: int) -> dict:
     (TABLE, "nh-porca", "cross-08", 0),  # a collision, then a timeout
     (TABLE, "nh-porca", "cross-12", 14),  # a collision, then the goal
     (TABLE, "decoupled-pomdp", "cross-16", 52),
-    (EAGER_JOINT, "joint-pomdp", "cross-16", 4),
+    (JOINT, "joint-pomdp", "cross-16", 4),
 ])
 def test_committed_row_replays(rows, planner, map_name, seed):
     row = _row(rows, planner, map_name, seed)
