@@ -257,11 +257,12 @@ def _walk(row, targets, walking, ctx):
 
 @njit(cache=True)
 def _building_gap(row, ctx):
-    """Whether the car's box with the search's margins touches a building, and its own
-    footprint's clearance (m)."""
+    """Whether the car's box with the search's margins touches a building, and if so its own
+    footprint's clearance (m; inf otherwise: not needed)."""
     prm, x, y, yaw = ctx.prm, row[CAR_X], row[CAR_Y], row[CAR_YAW]
-    near = hits_building(x, y, yaw, prm[K_FRONT], prm[K_REAR], prm[K_HW], ctx.grid)
-    return near, footprint_clearance(x, y, yaw, prm[K_BODY_FRONT], prm[K_BODY_REAR], prm[K_BODY_HW], ctx.grid)
+    if not hits_building(x, y, yaw, prm[K_FRONT], prm[K_REAR], prm[K_HW], ctx.grid):
+        return False, np.inf
+    return True, footprint_clearance(x, y, yaw, prm[K_BODY_FRONT], prm[K_BODY_REAR], prm[K_BODY_HW], ctx.grid)
 
 
 @njit(cache=True)
