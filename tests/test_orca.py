@@ -6,6 +6,7 @@ import pytest
 from letsdrive_plugin.physics.orca import (
     agent_line,
     det,
+    edge_buffers,
     linear_program1,
     linear_program2,
     linear_program3,
@@ -22,10 +23,10 @@ def orca_velocity(p, v, pref, neighbours, vmax=2.5, r=0.25, share=0.5, w=0.0, ob
     lines = np.zeros((64, 4))
     n = 0
     if obstacles is not None:
-        n = obstacle_lines(p[0], p[1], v[0], v[1], r, vmax, TAU, obstacles, lines, 0)
+        n = obstacle_lines(p[0], p[1], v[0], v[1], r, vmax, TAU, obstacles, lines, 0, edge_buffers(obstacles))
     n_hard = n
     for q, u in neighbours:
-        agent_line(v[0], v[1], q[0] - p[0], q[1] - p[1], v[0] - u[0], v[1] - u[1], 2 * r, 1 / TAU, 1 / DT, share, lines[n])
+        lines[n] = agent_line(v[0], v[1], q[0] - p[0], q[1] - p[1], v[0] - u[0], v[1] - u[1], 2 * r, 1 / TAU, 1 / DT, share)
         n += 1
     out = np.zeros(2)
     solve_velocity(lines, n, n_hard, vmax, pref[0], pref[1], w, out, np.zeros_like(lines))

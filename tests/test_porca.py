@@ -24,11 +24,8 @@ def test_responsibility_split_follows_the_gap():
 
 
 def test_shares_of_one_pair_sum_to_the_whole_correction():
-    full, ped, car = np.zeros(4), np.zeros(4), np.zeros(4)
     args = (0.0, 0.0, 3.0, 0.3, 1.0, 0.0, 1.5, 0.1, 10.0)
-    agent_line(*args, 1.0, full)
-    agent_line(*args, 0.8, ped)
-    agent_line(*args, 0.2, car)
+    full, ped, car = (np.array(agent_line(*args, share)) for share in (1.0, 0.8, 0.2))
     assert ped[:2] + car[:2] == pytest.approx(full[:2])
     assert ped[2:] == pytest.approx(full[2:])
 

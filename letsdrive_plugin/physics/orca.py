@@ -22,15 +22,20 @@ from numba import njit
 
 EPS = 1e-5
 
+# The per-agent routines take arrays and never allocate.  They are compiled without reference
+# counting: numba otherwise counts a reference to every array argument of every call (two
+# atomic operations each), which took about half of a crowd step's time.
+kernel = njit(cache=True, _nrt=False)
+
 
 @njit(cache=True, inline="always")
 def det(ax, ay, bx, by):
     return ax * by - ay * bx
 
 
-@njit(cache=True)
-def agent_line(vx, vy, rel_px, rel_py, rel_vx, rel_vy, combined_radius, inv_tau, inv_dt, share, out):
-    """Write into ``out`` the ORCA line for an agent with velocity (vx, vy) against a neighbour
+@njit(cache=True, inline="always")
+def agent_line(vx, vy, rel_px, rel_py, rel_vx, rel_vy, combined_radius, inv_tau, inv_dt, share):
+    """The ORCA line (px, py, dx, dy) for an agent with velocity (vx, vy) against a neighbour
     at relative position ``rel_p`` (neighbour minus agent) and relative velocity ``rel_v``
     (agent minus neighbour).  ``share`` is the agent's part of the avoidance effort."""
     dist_sq = rel_px * rel_px + rel_py * rel_py
@@ -68,13 +73,10 @@ def agent_line(vx, vy, rel_px, rel_py, rel_vx, rel_vy, combined_radius, inv_tau,
         dx, dy = uy, -ux
         scale = combined_radius * inv_dt - w_len
         ux, uy = scale * ux, scale * uy
-    out[0] = vx + share * ux
-    out[1] = vy + share * uy
-    out[2] = dx
-    out[3] = dy
+    return vx + share * ux, vy + share * uy, dx, dy
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _segment_dist_sq(px, py, ax, ay, bx, by):
     ex, ey = bx - ax, by - ay
     l2 = ex * ex + ey * ey
@@ -83,39 +85,57 @@ def _segment_dist_sq(px, py, ax, ay, bx, by):
     return qx * qx + qy * qy
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _add_line(lines, n, px, py, dx, dy):
     lines[n, 0], lines[n, 1], lines[n, 2], lines[n, 3] = px, py, dx, dy
     return n + 1
 
 
 @njit(cache=True)
-def obstacle_lines(px, py, vx, vy, radius, max_speed, tau_obst, obstacles, lines, n):
-    """Append the lines of every obstacle edge the agent at (px, py), moving at (vx, vy), can
-    reach within ``tau_obst`` at ``max_speed``; ``obstacles``: the map's
-    :class:`~sumo_scenarios.geometry.Obstacles`, whose edges run from vertex i to next[i] of
-    counter-clockwise polygons.  Returns the new count.
+def edge_buffers(obstacles):
+    """Scratch space of :func:`obstacle_lines` for a map's obstacles, allocated once per crowd."""
+    m = obstacles.point.shape[0]
+    return np.empty(m, np.int64), np.empty(m)
 
-    Edges are taken nearest first, and an edge already covered by earlier lines is skipped,
-    as in RVO2 (the order matters for that test).
-    """
-    ob_pt, ob_next, ob_prev, ob_dir, ob_convex = obstacles
-    inv_t = 1.0 / tau_obst
-    reach = tau_obst * max_speed + radius
-    m = ob_pt.shape[0]
-    order = np.empty(m, np.int64)
-    dists = np.empty(m)
+
+@njit(cache=True, inline="always")
+def _edges_in_reach(px, py, reach, obstacles, order, dists):
+    """The edges within ``reach`` of (px, py), nearest first, into order[:k]; returns k."""
+    ob_pt, ob_next = obstacles.point, obstacles.next
+    reach_sq = reach * reach
     k = 0
-    for i in range(m):
-        j = ob_next[i]
-        d = _segment_dist_sq(px, py, ob_pt[i, 0], ob_pt[i, 1], ob_pt[j, 0], ob_pt[j, 1])
-        if d < reach * reach:
+    for i in range(ob_pt.shape[0]):
+        ax, ay = ob_pt[i, 0], ob_pt[i, 1]
+        bx, by = ob_pt[ob_next[i], 0], ob_pt[ob_next[i], 1]
+        # The edge's bounding box first: most edges of a map are far, and the box is no farther.
+        if (px + reach <= min(ax, bx) or px - reach >= max(ax, bx)
+                or py + reach <= min(ay, by) or py - reach >= max(ay, by)):
+            continue
+        d = _segment_dist_sq(px, py, ax, ay, bx, by)
+        if d < reach_sq:
             pos = k
             while pos > 0 and dists[pos - 1] > d:
                 dists[pos], order[pos] = dists[pos - 1], order[pos - 1]
                 pos -= 1
             dists[pos], order[pos] = d, i
             k += 1
+    return k
+
+
+@kernel
+def obstacle_lines(px, py, vx, vy, radius, max_speed, tau_obst, obstacles, lines, n, edges):
+    """Append the lines of every obstacle edge the agent at (px, py), moving at (vx, vy), can
+    reach within ``tau_obst`` at ``max_speed``; ``obstacles``: the map's
+    :class:`~sumo_scenarios.geometry.Obstacles`, whose edges run from vertex i to next[i] of
+    counter-clockwise polygons; ``edges``: :func:`edge_buffers`.  Returns the new count.
+
+    Edges are taken nearest first, and an edge already covered by earlier lines is skipped,
+    as in RVO2 (the order matters for that test).
+    """
+    ob_pt, ob_next, ob_prev, ob_dir, ob_convex = obstacles
+    inv_t = 1.0 / tau_obst
+    order, dists = edges
+    k = _edges_in_reach(px, py, tau_obst * max_speed + radius, obstacles, order, dists)
     r_sq = radius * radius
     for idx in range(k):
         o1 = order[idx]
@@ -237,13 +257,13 @@ def obstacle_lines(px, py, vx, vy, radius, max_speed, tau_obst, obstacles, lines
     return n
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _objective(vx, vy, ox, oy, w, s_sq):
     dx, dy = vx - ox, vy - oy
     return dx * dx + dy * dy + w * abs(vx * vx + vy * vy - s_sq)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _best_on_segment(px, py, dx, dy, t_lo, t_hi, ox, oy, w):
     """argmin over t in [t_lo, t_hi] of J(p + t d) (see the module docstring)."""
     t_plain = dx * (ox - px) + dy * (oy - py)
@@ -251,29 +271,33 @@ def _best_on_segment(px, py, dx, dy, t_lo, t_hi, ox, oy, w):
         return min(max(t_plain, t_lo), t_hi)
     s_sq = ox * ox + oy * oy
     pd = px * dx + py * dy
-    cands = np.empty(7)
-    cands[0], cands[1] = t_lo, t_hi
-    # Unconstrained minimiser of the part outside the circle |v| = |v_pref| ...
-    cands[2] = (dx * (ox - (1.0 + w) * px) + dy * (oy - (1.0 + w) * py)) / (1.0 + w)
-    # ... of the part inside it (convex only for w < 1) ...
-    cands[3] = (dx * (ox - (1.0 - w) * px) + dy * (oy - (1.0 - w) * py)) / (1.0 - w) if w < 1.0 else t_lo
-    # ... and the kinks where the segment crosses that circle.
     disc = pd * pd - (px * px + py * py) + s_sq
-    k = 4
-    if disc >= 0.0:
-        sq = math.sqrt(disc)
-        cands[4], cands[5] = -pd - sq, -pd + sq
-        k = 6
+    sq = math.sqrt(disc) if disc >= 0.0 else 0.0
     best_t, best_j = t_lo, np.inf
-    for i in range(k):
-        t = min(max(cands[i], t_lo), t_hi)
+    # Candidates: the segment's ends; the unconstrained minimiser of the part outside the
+    # circle |v| = |v_pref|; of the part inside it (convex only for w < 1); the kinks where the
+    # segment crosses that circle.
+    for c in range(6):
+        if c == 0:
+            t = t_lo
+        elif c == 1:
+            t = t_hi
+        elif c == 2:
+            t = (dx * (ox - (1.0 + w) * px) + dy * (oy - (1.0 + w) * py)) / (1.0 + w)
+        elif c == 3:
+            t = (dx * (ox - (1.0 - w) * px) + dy * (oy - (1.0 - w) * py)) / (1.0 - w) if w < 1.0 else t_lo
+        elif disc < 0.0:
+            break
+        else:
+            t = -pd - sq if c == 4 else -pd + sq
+        t = min(max(t, t_lo), t_hi)
         j = _objective(px + t * dx, py + t * dy, ox, oy, w, s_sq)
         if j < best_j:
             best_t, best_j = t, j
     return best_t
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def linear_program1(lines, i, max_speed, ox, oy, dir_opt, w, result):
     """Optimise on line i subject to lines 0..i-1 and |v| <= max_speed; False if infeasible."""
     px, py, dx, dy = lines[i, 0], lines[i, 1], lines[i, 2], lines[i, 3]
@@ -306,7 +330,7 @@ def linear_program1(lines, i, max_speed, ox, oy, dir_opt, w, result):
     return True
 
 
-@njit(cache=True)
+@kernel
 def linear_program2(lines, n, max_speed, ox, oy, dir_opt, w, result):
     """Incremental LP over lines[:n]; returns n on success, else the index of the failing line
     (``result`` then holds the best velocity before it)."""
@@ -325,7 +349,7 @@ def linear_program2(lines, n, max_speed, ox, oy, dir_opt, w, result):
     return n
 
 
-@njit(cache=True)
+@kernel
 def linear_program3(lines, n, n_hard, begin, max_speed, result, scratch):
     """Fallback when the LP is infeasible from line ``begin`` on: minimise the largest violation
     of the soft lines ``lines[n_hard:n]`` keeping ``lines[:n_hard]`` hard."""
@@ -334,7 +358,9 @@ def linear_program3(lines, n, n_hard, begin, max_speed, result, scratch):
         px, py, dx, dy = lines[i, 0], lines[i, 1], lines[i, 2], lines[i, 3]
         if det(dx, dy, px - result[0], py - result[1]) <= distance:
             continue
-        scratch[:n_hard] = lines[:n_hard]
+        for j in range(n_hard):
+            for a in range(4):
+                scratch[j, a] = lines[j, a]
         m = n_hard
         for j in range(n_hard, i):
             qx, qy, ex, ey = lines[j, 0], lines[j, 1], lines[j, 2], lines[j, 3]
@@ -356,7 +382,7 @@ def linear_program3(lines, n, n_hard, begin, max_speed, result, scratch):
         distance = det(dx, dy, px - result[0], py - result[1])
 
 
-@njit(cache=True)
+@kernel
 def solve_velocity(lines, n, n_hard, max_speed, ox, oy, w, result, scratch):
     """The ORCA velocity: the LP optimum, or the least-violating velocity if infeasible."""
     fail = linear_program2(lines, n, max_speed, ox, oy, False, w, result)

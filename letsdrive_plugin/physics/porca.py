@@ -23,7 +23,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from .orca import agent_line, det, obstacle_lines, solve_velocity
+from .orca import agent_line, det, edge_buffers, kernel, obstacle_lines, solve_velocity
 
 MAX_LINES = 96
 
@@ -106,7 +106,7 @@ P_CAR_TAU = SLOTS.index("car_time_horizon")
 P_CAR_TAU_OBST = SLOTS.index("car_time_horizon_obst")
 
 
-@njit(cache=True)
+@kernel
 def pedestrian_share(gap, rho_near, rho_far, rho_range):
     """Pedestrian's responsibility toward a vehicle at edge-to-edge distance ``gap`` (m)."""
     if gap < 0.0:
@@ -116,15 +116,17 @@ def pedestrian_share(gap, rho_near, rho_far, rho_range):
     return rho_far + (rho_near - rho_far) * (rho_range - gap) / rho_range
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _insert_neighbour(nb, nb_d, k, cap, j, d):
-    """Insertion into the distance-sorted list nb[:k]; returns the new length (<= cap)."""
+    """Insertion of neighbour j at squared distance d into nb[:k], sorted by (distance, index);
+    returns the new length (<= cap).  Ties go to the lower index, so the list does not depend
+    on the order in which candidates come."""
+    if k == cap and (d > nb_d[k - 1] or (d == nb_d[k - 1] and j > nb[k - 1])):
+        return k
     if k < cap:
         k += 1
-    elif d >= nb_d[k - 1]:
-        return k
     pos = k - 1
-    while pos > 0 and nb_d[pos - 1] > d:
+    while pos > 0 and (nb_d[pos - 1] > d or (nb_d[pos - 1] == d and nb[pos - 1] > j)):
         nb[pos], nb_d[pos] = nb[pos - 1], nb_d[pos - 1]
         pos -= 1
     nb[pos], nb_d[pos] = j, d
@@ -132,27 +134,54 @@ def _insert_neighbour(nb, nb_d, k, cap, j, d):
 
 
 @njit(cache=True)
-def _pedestrian_neighbours(i, pos, n_peds, cfg, nb, nb_d):
-    """The nearest pedestrians of pedestrian ``i`` (at most ``max_neighbors`` within
-    ``neighbor_dist``) into nb[:k], by squared distance nb_d; returns k and the squared
-    distance within which a vehicle disc's edge would join them.  A scan of everybody: at 200
-    pedestrians it still beat a grid of neighbor_dist cells (BENCHMARKS.md)."""
-    px, py = pos[i, 0], pos[i, 1]
-    cap = int(cfg[P_MAXN])
-    range_sq = cfg[P_NDIST] * cfg[P_NDIST]
-    k = 0
-    for j in range(n_peds):
-        if j != i:
-            dx, dy = pos[j, 0] - px, pos[j, 1] - py
-            d = dx * dx + dy * dy
-            if d < range_sq:
-                k = _insert_neighbour(nb, nb_d, k, cap, j, d)
-                if k == cap:
-                    range_sq = nb_d[k - 1]
+def sweep_order(pos, n_peds):
+    """The first ``n_peds`` pedestrians sorted by x: their indices (N,), each one's place in
+    that order (N,) and the sorted x and y (N,), along which :func:`_pedestrian_neighbours`
+    sweeps outward from a pedestrian."""
+    by_x = np.argsort(pos[:n_peds, 0])
+    rank = np.empty(n_peds, np.int64)
+    rank[by_x] = np.arange(n_peds)
+    return by_x, rank, pos[by_x, 0], pos[by_x, 1]
+
+
+@njit(cache=True, inline="always")
+def _sweep(r0, step, px, py, sweep, k, cap, range_sq, nb, nb_d):
+    """One side of the sweep from sorted place r0; returns the new (k, range_sq)."""
+    by_x, _, xs, ys = sweep
+    r = r0 + step
+    while 0 <= r < xs.shape[0]:
+        dx = xs[r] - px
+        dx_sq = dx * dx
+        if dx_sq > range_sq or (dx_sq == range_sq and k < cap):
+            break
+        dy = ys[r] - py
+        d = dx_sq + dy * dy
+        if d < range_sq or (d == range_sq and k == cap):
+            k = _insert_neighbour(nb, nb_d, k, cap, by_x[r], d)
+            if k == cap:
+                range_sq = nb_d[k - 1]
+        r += step
     return k, range_sq
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
+def _pedestrian_neighbours(i, sweep, cfg, nb, nb_d):
+    """The nearest pedestrians of pedestrian ``i`` (at most ``max_neighbors`` within
+    ``neighbor_dist``) into nb[:k], by squared distance nb_d; returns k and the squared
+    distance within which a vehicle disc's edge would join them.
+
+    Sort and sweep (``sweep``: :func:`sweep_order`): candidates come in order of their x
+    distance, each side stopping once that alone puts them beyond the nearest found so far.
+    At 200 pedestrians it visits about 40 instead of everybody: 3.3x faster than the scan
+    (a grid of ``neighbor_dist`` cells was slower than the scan; BENCHMARKS.md)."""
+    r0 = sweep[1][i]
+    px, py = sweep[2][r0], sweep[3][r0]
+    cap = int(cfg[P_MAXN])
+    k, range_sq = _sweep(r0, 1, px, py, sweep, 0, cap, cfg[P_NDIST] * cfg[P_NDIST], nb, nb_d)
+    return _sweep(r0, -1, px, py, sweep, k, cap, range_sq, nb, nb_d)
+
+
+@kernel
 def vehicle_in_reach(px, py, range_sq, veh_pos, veh_r, cfg):
     """Whether a pedestrian at (px, py) whose neighbour range is ``range_sq`` has the vehicle
     among its neighbours: a disc's edge within the range, or the front disc within
@@ -194,29 +223,37 @@ def _no_constraints(n_peds, n_obstacle_vertices, cfg):
                             np.empty((n_peds, cap, 4)))
 
 
-@njit(cache=True, inline="always")
-def _pedestrian_constraints(i, row, pos, vel, n_peds, obstacles, cfg, dt, cc):
-    """Pedestrian ``i``'s car-free constraints into row ``row`` of ``cc``."""
+@kernel
+def _pedestrian_constraints(i, row, pos, vel, sweep, n_peds, obstacles, cfg, dt, cc, edges):
+    """Pedestrian ``i``'s car-free constraints into row ``row`` of ``cc`` (``sweep``:
+    :func:`sweep_order`; ``edges``: :func:`~.orca.edge_buffers`)."""
+    # Each field bound once: every access to a tuple's array costs a reference count.
+    nb, ped_lines = cc.nb, cc.ped_lines
     px, py, vx, vy = pos[i, 0], pos[i, 1], vel[i, 0], vel[i, 1]
     r = cfg[P_RADIUS]
-    cc.k[row], cc.range_sq[row] = _pedestrian_neighbours(i, pos, n_peds, cfg, cc.nb[row], cc.nb_d[row])
-    cc.n_obs[row] = obstacle_lines(px, py, vx, vy, r, cfg[P_VMAX], cfg[P_TAU_OBST], obstacles, cc.obs_lines[row], 0)
-    for q in range(cc.k[row]):
-        j = cc.nb[row, q]
-        agent_line(vx, vy, pos[j, 0] - px, pos[j, 1] - py, vx - vel[j, 0], vy - vel[j, 1],
-                   2.0 * r, 1.0 / cfg[P_TAU], 1.0 / dt, 0.5, cc.ped_lines[row, q])
+    k, cc.range_sq[row] = _pedestrian_neighbours(i, sweep, cfg, nb[row], cc.nb_d[row])
+    cc.k[row] = k
+    cc.n_obs[row] = obstacle_lines(px, py, vx, vy, r, cfg[P_VMAX], cfg[P_TAU_OBST], obstacles, cc.obs_lines[row], 0,
+                                  edges)
+    inv_tau, inv_dt = 1.0 / cfg[P_TAU], 1.0 / dt
+    for q in range(k):
+        j = nb[row, q]
+        ped_lines[row, q, 0], ped_lines[row, q, 1], ped_lines[row, q, 2], ped_lines[row, q, 3] = agent_line(
+            vx, vy, pos[j, 0] - px, pos[j, 1] - py, vx - vel[j, 0], vy - vel[j, 1], 2.0 * r, inv_tau, inv_dt, 0.5)
 
 
 @njit(cache=True)
 def crowd_constraints(pos, vel, n_peds, obstacles, cfg, dt):
     """:class:`CrowdConstraints` of the first ``n_peds`` pedestrians."""
     cc = _no_constraints(n_peds, obstacles.point.shape[0], cfg)
+    edges = edge_buffers(obstacles)
+    sweep = sweep_order(pos, n_peds)
     for i in range(n_peds):
-        _pedestrian_constraints(i, i, pos, vel, n_peds, obstacles, cfg, dt, cc)
+        _pedestrian_constraints(i, i, pos, vel, sweep, n_peds, obstacles, cfg, dt, cc, edges)
     return cc
 
 
-@njit(cache=True, inline="always")
+@kernel
 def _solve_pedestrian(i, row, cc, pos, vel, ox, oy, patience, n_peds, veh_pos, veh_vel, veh_r, cfg, dt, buf):
     """Pedestrian ``i``'s PORCA velocity into ``buf.result``, for preferred velocity (ox, oy)
     and patience in (0, 1], from its car-free constraints (row ``row`` of ``cc``) and the
@@ -230,8 +267,9 @@ def _solve_pedestrian(i, row, cc, pos, vel, ox, oy, patience, n_peds, veh_pos, v
     # Neighbours: pedestrians j < n_peds, vehicle discs encoded as n_peds + k.  Discs join the
     # pedestrians' sorted list; the pedestrians keep their order (and so their lines' order).
     k, range_sq = cc.k[row], cc.range_sq[row]
+    ped_nb, ped_nb_d, ped_lines, obs_lines = cc.nb, cc.nb_d, cc.ped_lines, cc.obs_lines
     for q in range(k):
-        nb[q], nb_d[q] = cc.nb[row, q], cc.nb_d[row, q]
+        nb[q], nb_d[q] = ped_nb[row, q], ped_nb_d[row, q]
     n_disc = veh_pos.shape[0]
     has_vehicle = False
     for c in range(n_disc):
@@ -265,7 +303,9 @@ def _solve_pedestrian(i, row, cc, pos, vel, ox, oy, patience, n_peds, veh_pos, v
                 ox, oy = -uy * side * cfg[P_SIDE_V], ux * side * cfg[P_SIDE_V]
 
     n = cc.n_obs[row]
-    lines[:n] = cc.obs_lines[row, :n]
+    for q in range(n):
+        for a in range(4):
+            lines[q, a] = obs_lines[row, q, a]
     pref_sp = math.sqrt(ox * ox + oy * oy)
     if pref_sp > 0.05 and patience > cfg[P_NOBACK]:
         # No walking backwards: v . v_pref >= 0 (a hard line through the origin).
@@ -279,15 +319,17 @@ def _solve_pedestrian(i, row, cc, pos, vel, ox, oy, patience, n_peds, veh_pos, v
             break
         j = nb[q]
         if j < n_peds:
-            lines[n] = cc.ped_lines[row, ped]
+            for a in range(4):
+                lines[n, a] = ped_lines[row, ped, a]
             ped += 1
         else:
             c = j - n_peds
             rx, ry = veh_pos[c, 0] - px, veh_pos[c, 1] - py
             R = r + veh_r[c]
             share = pedestrian_share(math.sqrt(rx * rx + ry * ry) - R, cfg[P_RHO_NEAR], cfg[P_RHO_FAR], cfg[P_RHO_RANGE])
-            agent_line(vx, vy, rx, ry, vx - veh_vel[c, 0], vy - veh_vel[c, 1], R,
-                       1.0 / (cfg[P_TAU] * cfg[P_VEH_TAU]), inv_dt, share, lines[n])
+            lines[n, 0], lines[n, 1], lines[n, 2], lines[n, 3] = agent_line(
+                vx, vy, rx, ry, vx - veh_vel[c, 0], vy - veh_vel[c, 1], R, 1.0 / (cfg[P_TAU] * cfg[P_VEH_TAU]), inv_dt,
+                share)
         n += 1
     solve_velocity(lines, n, n_hard, vmax, ox, oy, cfg[P_W], result, scratch)
     sp = math.sqrt(result[0] * result[0] + result[1] * result[1])
@@ -354,9 +396,11 @@ def crowd_step(pos, vel, pref, patience, n_peds, veh_pos, veh_vel, veh_r,
     # One row of constraints, reused pedestrian after pedestrian: it stays in cache.
     cc = _no_constraints(1, obstacles.point.shape[0], cfg)
     buf = solve_buffers(obstacles.point.shape[0], cfg, veh_pos.shape[0])
+    edges = edge_buffers(obstacles)
+    sweep = sweep_order(pos, n_peds)
     new_vel = np.empty((n_peds, 2))
     for i in range(n_peds):
-        _pedestrian_constraints(i, 0, pos, vel, n_peds, obstacles, cfg, dt, cc)
+        _pedestrian_constraints(i, 0, pos, vel, sweep, n_peds, obstacles, cfg, dt, cc, edges)
         patience[i] = _solve_pedestrian(i, 0, cc, pos, vel, pref[i, 0], pref[i, 1], patience[i], n_peds, veh_pos,
                                         veh_vel, veh_r, cfg, dt, buf)
         new_vel[i, 0], new_vel[i, 1] = buf.result[0], buf.result[1]
@@ -381,10 +425,11 @@ def vehicle_velocity(disc_pos, disc_r, car_vel, pref_x, pref_y, heading, cone_ha
     lines[1, 0], lines[1, 1] = 0.0, 0.0
     lines[1, 2], lines[1, 3] = -math.cos(heading + cone_half_angle), -math.sin(heading + cone_half_angle)
     n = 2
+    edges = edge_buffers(obstacles)
     for c in range(disc_pos.shape[0]):
         if n + obstacles.point.shape[0] < lines.shape[0]:
             n = obstacle_lines(disc_pos[c, 0], disc_pos[c, 1], cvx, cvy, disc_r[c], car_max_speed,
-                               cfg[P_CAR_TAU_OBST], obstacles, lines, n)
+                               cfg[P_CAR_TAU_OBST], obstacles, lines, n, edges)
     n_hard = n
     cap = int(cfg[P_CAR_MAXN])
     nb = np.empty(cap + 1, np.int64)
@@ -407,8 +452,8 @@ def vehicle_velocity(disc_pos, disc_r, car_vel, pref_x, pref_y, heading, cone_ha
             rx, ry = ped_pos[j, 0] - disc_pos[c, 0], ped_pos[j, 1] - disc_pos[c, 1]
             R = r_ped + disc_r[c]
             share = 1.0 - pedestrian_share(math.sqrt(rx * rx + ry * ry) - R, cfg[P_RHO_NEAR], cfg[P_RHO_FAR], cfg[P_RHO_RANGE])
-            agent_line(cvx, cvy, rx, ry, cvx - ped_vel[j, 0], cvy - ped_vel[j, 1], R,
-                       1.0 / cfg[P_CAR_TAU], 1.0 / dt, share, lines[n])
+            lines[n, 0], lines[n, 1], lines[n, 2], lines[n, 3] = agent_line(
+                cvx, cvy, rx, ry, cvx - ped_vel[j, 0], cvy - ped_vel[j, 1], R, 1.0 / cfg[P_CAR_TAU], 1.0 / dt, share)
             n += 1
     result = np.empty(2)
     solve_velocity(lines, n, n_hard, car_max_speed, pref_x, pref_y, 0.0, result, scratch)
@@ -421,7 +466,8 @@ def pedestrian_responses(i, prefs, pos, vel, patience, n_peds, veh_pos, veh_vel,
     """PORCA velocity (G, 2) of pedestrian ``i`` for each candidate preferred velocity in
     ``prefs`` (G, 2), everybody else as they are: the attentive prediction of the belief."""
     cc = _no_constraints(1, obstacles.point.shape[0], cfg)
-    _pedestrian_constraints(i, 0, pos, vel, n_peds, obstacles, cfg, dt, cc)
+    _pedestrian_constraints(i, 0, pos, vel, sweep_order(pos, n_peds), n_peds, obstacles, cfg, dt, cc,
+                            edge_buffers(obstacles))
     buf = solve_buffers(obstacles.point.shape[0], cfg, veh_pos.shape[0])
     out = np.empty((prefs.shape[0], 2))
     for g in range(prefs.shape[0]):

@@ -21,6 +21,9 @@ def add_batch_arguments(p: argparse.ArgumentParser) -> None:
                    help="mirror every drive into SUMO through libsumo, or not (the drives are the same)")
     p.add_argument("--trials", default=None,
                    help="search planners' trials per decision: N for all, or NAME=N,NAME=N (reproducible rows)")
+    p.add_argument("--search", default=None, choices=("lazy", "eager"),
+                   help="search planners' bounds: lazy (a node bounded when a trial first takes its action) "
+                        "or eager (every new node at expansion); default: each planner's own")
     p.add_argument("--checkpoint", default=None, metavar="DIR",
                    help="the networks' checkpoint for the LeTS-Drive planners (default: the shipped one)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
@@ -78,6 +81,16 @@ def trial_budgets(spec: str | None, planners: list[str]) -> dict[str, dict]:
     return out
 
 
+def search_modes(mode: str | None, planners: list[str]) -> dict[str, dict]:
+    """``--search lazy|eager`` as {planner: {"lazy": bool}} for the search planners."""
+    if mode is None:
+        return {}
+    searched = [p for p in planners if p in SEARCH_PLANNERS]
+    if not searched:
+        raise UserError(f"--search applies to the search planners ({', '.join(SEARCH_PLANNERS)}), none of which runs here")
+    return {p: {"lazy": mode == "lazy"} for p in searched}
+
+
 def planner_configs(args: argparse.Namespace, planners: list[str]) -> dict[str, dict]:
     """Check the planner names and turn ``--trials`` and ``--checkpoint`` into each planner's
     configuration overrides."""
@@ -85,6 +98,8 @@ def planner_configs(args: argparse.Namespace, planners: list[str]) -> dict[str, 
         if name not in PLANNERS:
             raise UserError(f"unknown planner {name!r}; known planners: {', '.join(PLANNERS)}")
     configs = trial_budgets(args.trials, planners)
+    for name, extra in search_modes(args.search, planners).items():
+        configs[name] = {**configs.get(name, {}), **extra}
     for name, extra in checkpoint_configs(args.checkpoint, planners).items():
         configs[name] = {**configs.get(name, {}), **extra}
     return configs
