@@ -20,12 +20,9 @@ import math
 import numpy as np
 from numba import njit
 
-EPS = 1e-5
+from .compiled import kernel
 
-# The per-agent routines take arrays and never allocate.  They are compiled without reference
-# counting: numba otherwise counts a reference to every array argument of every call (two
-# atomic operations each), which took about half of a crowd step's time.
-kernel = njit(cache=True, _nrt=False)
+EPS = 1e-5
 
 
 @njit(cache=True, inline="always")

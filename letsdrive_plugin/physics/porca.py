@@ -23,7 +23,8 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from .orca import agent_line, det, edge_buffers, kernel, obstacle_lines, solve_velocity
+from .compiled import kernel
+from .orca import agent_line, det, edge_buffers, obstacle_lines, solve_velocity
 
 MAX_LINES = 96
 
@@ -360,7 +361,7 @@ def solve_buffers(n_obstacle_vertices, cfg, n_disc):
                         np.empty(2))
 
 
-@njit(cache=True)
+@kernel
 def pedestrian_velocity(i, cc, pos, vel, pref, n_peds, veh_pos, veh_vel, veh_r, cfg, dt, buf):
     """Pedestrian ``i``'s PORCA velocity (vx, vy) at patience 1 against the vehicle's discs,
     from the crowd's :class:`CrowdConstraints` ``cc``: the velocity :func:`crowd_step` gives it
