@@ -84,6 +84,15 @@ def test_a_car_within_the_margin_of_a_wall_may_drive_out_but_not_into_it():
     assert j.step(particle((12.0, 3.7, math.pi, 1.0)), toward_wall, u)[3][0]  # its body would pass
 
 
+def test_leaving_the_map_is_a_crash():
+    """cross-10 is 40 m square: a car heading out of it at x = 19.9 crosses its edge this step."""
+    m = model()
+    u = np.array([0.5])
+    _, r, _, t = m.step(particle((19.9, -2.5, 0.0, 1.0)), CUR, u)
+    assert t[0] and r[0] < -1000
+    assert not m.step(particle((19.0, -2.5, 0.0, 1.0)), CUR, u)[3][0]
+
+
 def test_bounds_are_ordered():
     m = model()
     rng = np.random.default_rng(0)

@@ -271,7 +271,9 @@ def _outcome(row, idx, acc_id, gap_before, ctx):
     building when its box with the search's margins touches one; a car whose box already did
     before the step (``gap_before``: :func:`_building_gap`) only when it moves closer to it or
     its own footprint touches it: it may drive out along or away from the wall, where otherwise
-    every action, waiting included, would be a crash."""
+    every action, waiting included, would be a crash.  A rear axle beyond the map square is a
+    crash too: the simulator ends the drive there ("left_map"), and a joint planner that swerved
+    past its goal otherwise drove on off the map."""
     prm, n_peds, path, goal = ctx.prm, ctx.n_peds, ctx.path, ctx.goal
     x, y, yaw, v = row[CAR_X], row[CAR_Y], row[CAR_YAW], row[CAR_V]
     c, s = math.cos(yaw), math.sin(yaw)
@@ -280,7 +282,9 @@ def _outcome(row, idx, acc_id, gap_before, ctx):
         d_path = math.hypot(path[idx, 0] - x, path[idx, 1] - y)
         reward -= prm[K_PATH] * d_path
     was_near, clear_before = gap_before
-    if was_near:
+    if abs(x) > ctx.grid.half or abs(y) > ctx.grid.half:
+        crash = True  # off the map: the drive fails there, as in the authors' TRO model
+    elif was_near:
         clear = footprint_clearance(x, y, yaw, prm[K_BODY_FRONT], prm[K_BODY_REAR], prm[K_BODY_HW], ctx.grid)
         crash = v > 1e-3 and (clear <= 0.0 or clear < clear_before)
     else:
