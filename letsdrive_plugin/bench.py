@@ -156,7 +156,7 @@ def bench_planner(planner: str, scenarios: int, motion: str, seconds: float = 15
     lazy = {} if search is None else {"lazy": search == "lazy"}
     inner = make_planner(planner, scenarios=scenarios, motion_model=motion, **lazy,
                          **planner_options(planner, checkpoint=checkpoint))
-    trials: list[int] = []
+    stats: list[dict] = []
     walls: list[float] = []
     act = inner.act
 
@@ -164,16 +164,25 @@ def bench_planner(planner: str, scenarios: int, motion: str, seconds: float = 15
         t0 = time.perf_counter()
         command = act(obs)
         walls.append(time.perf_counter() - t0)
-        trials.append(inner.stats().get("trials", 0))
+        stats.append(inner.stats())
         return command
 
     inner.act = recording_act
     run_drive(DriveConfig(map=map_name, seed=0, mirror="none", max_time=seconds, crowd=CrowdConfig(n_peds=peds)), inner)
     w = np.asarray(walls[1:])  # the first decision also loads compiled code
+
+    def mean(key: str) -> float:
+        return float(np.mean([s[key] for s in stats[1:]]))
+
+    # Per decision: the search's nodes and depths, and its wall time split into the model's
+    # steps, the new nodes' bounds (rollouts, or history images and nets) and the tree's own work.
+    split = ["nodes", "mean_depth", "max_depth", "model_s", "bounds_s", "tree_s"]
+    split += [k for k in ("raster_s", "nets_s") if k in stats[-1]]
     return {"planner": planner, "scenarios": scenarios, "motion_model": motion, "peds": peds,
             "search": "lazy" if inner.config.search.lazy else "eager", "decisions": len(w),
-            "decisions_per_s": float(1.0 / w.mean()), "trials_per_decision": float(np.mean(trials[1:])),
-            "decision_wall_p95_s": float(np.percentile(w, 95)), "decision_wall_mean_s": float(w.mean())}
+            "decisions_per_s": float(1.0 / w.mean()), "trials_per_decision": mean("trials"),
+            "decision_wall_p95_s": float(np.percentile(w, 95)), "decision_wall_mean_s": float(w.mean()),
+            **{k: mean(k) for k in split}}
 
 
 def bench_hybrid_astar() -> dict:

@@ -19,6 +19,7 @@ batch is the handful of observation branches of one action rather than all 45 ac
 """
 from __future__ import annotations
 
+import time
 from dataclasses import replace
 
 import numpy as np
@@ -43,12 +44,14 @@ class NetGuidance:
         self.net, self.raster, self.n_peds = net, raster, n_peds
         self.use_prior, self.use_value = prior, value
         self.calls = 0
+        self.raster_s = self.nets_s = 0.0  # wall seconds drawing images / in the nets since set_context
         self._last = None
 
     def set_context(self, cars: np.ndarray, peds: np.ndarray, path: np.ndarray) -> None:
         """The real history before the search, newest first (cars (T, 3), peds (T, M, 2)), and
         the intended path (P, >=2) the nodes' path indices point into."""
         self.cars, self.peds, self.path = cars, peds, np.ascontiguousarray(path[:, :2])
+        self.raster_s = self.nets_s = 0.0
 
     def images(self, nodes) -> np.ndarray:
         """(n, 9, 32, 32) history images of the nodes: each node's first scenario, at the node
@@ -91,7 +94,12 @@ class NetGuidance:
         # The solver asks for the value, then the prior, of the same new nodes: one pass serves both.
         key = (nodes[0].tree, nodes[0].index, len(nodes))
         if self._last is None or self._last[0][0] is not key[0] or self._last[0][1:] != key[1:]:
-            steer, accel, value = self.net(self.images(nodes))
+            t0 = time.perf_counter()
+            images = self.images(nodes)
+            t1 = time.perf_counter()
+            steer, accel, value = self.net(images)
+            self.raster_s += t1 - t0
+            self.nets_s += time.perf_counter() - t1
             self._last = (key, joint_prior(steer, accel), value.astype(float) * VALUE_SCALE)
             self.calls += 1
         return self._last[1], self._last[2]
@@ -126,6 +134,11 @@ class LetsDrive(POMDPPlanner):
         super().observe(obs, path)
         self.history.push(obs.car, obs.ped_pos)
         self.nets.set_context(*self.history.arrays(), path)
+
+    def stats(self) -> dict:
+        """The search's statistics; its bounds' time splits into ``raster_s`` (history images)
+        and ``nets_s`` (the forward passes)."""
+        return {**super().stats(), "raster_s": self.nets.raster_s, "nets_s": self.nets.nets_s}
 
 
 class LetsDriveImitation(Planner):

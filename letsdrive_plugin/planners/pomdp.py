@@ -90,7 +90,8 @@ class POMDPPlanner(Planner):
         result = self.solver.search(states, self.rng)
         s = result.stats
         self._stats = {"trials": s.trials, "nodes": s.nodes, "max_depth": s.max_depth, "mean_depth": s.mean_depth,
-                       "root_lower": s.root_lower, "root_upper": s.root_upper, "search_s": s.time_total}
+                       "root_lower": s.root_lower, "root_upper": s.root_upper, "search_s": s.time_total,
+                       "model_s": s.time_model, "bounds_s": s.time_bounds, "tree_s": s.time_tree}
         veh = self.task.vehicle
         if self.joint:
             return Command(*joint_command(result.action, veh))
