@@ -20,6 +20,7 @@ def one_error_line(proc):
     (["drive", "--render", "out.avi"], ".gif or .mp4"),
     (["evaluate", "--planners", "nh-porca,autopilot", "--out", "x"], "unknown planner"),
     (["evaluate", "--episodes", "0", "--out", "x"], "episodes"),
+    (["evaluate", "--planners", "nh-porca", "--search", "eager", "--out", "x"], "--search applies"),
     (["collect", "--planner", "autopilot", "--out", "x"], "unknown planner"),
     (["collect", "--gamma", "1.5", "--out", "x"], "--gamma"),
     (["collect", "--maps", "atlantis", "--out", "x"], "unknown map"),

@@ -204,3 +204,13 @@ def test_a_report_compares_runs_beside_the_paper(cli, tmp_path):
     assert "train-table/summary.png" in text
     bad = cli("report", tmp_path / "nothing", "-o", out)
     assert bad.returncode == 2 and "not an evaluation folder" in bad.stderr
+
+
+def test_search_option_sets_the_search_planners_bounds():
+    from letsdrive_plugin.planners import make_planner
+    from letsdrive_plugin.runs.options import search_modes
+
+    assert search_modes("eager", ["nh-porca", "joint-pomdp"]) == {"joint-pomdp": {"lazy": False}}
+    assert search_modes(None, ["joint-pomdp"]) == {}
+    assert make_planner("joint-pomdp").config.search.lazy
+    assert not make_planner("joint-pomdp", **search_modes("eager", ["joint-pomdp"])["joint-pomdp"]).config.search.lazy
