@@ -6,6 +6,7 @@ import pytest
 
 from letsdrive_plugin.driving.actions import ACC, CUR, DEC
 from letsdrive_plugin.driving.belief import CrowdBelief
+from letsdrive_plugin.driving.goal import goal_reached
 from letsdrive_plugin.driving.hybrid_astar import NoPathError, plan_path
 from letsdrive_plugin.driving.intended_path import IntendedPath
 from letsdrive_plugin.driving.layout import (
@@ -91,6 +92,22 @@ def test_leaving_the_map_is_a_crash():
     _, r, _, t = m.step(particle((19.9, -2.5, 0.0, 1.0)), CUR, u)
     assert t[0] and r[0] < -1000
     assert not m.step(particle((19.0, -2.5, 0.0, 1.0)), CUR, u)[3][0]
+
+
+def test_the_goal_is_its_disc_or_its_line_on_the_arm():
+    """The test path runs west along y = 2.5 to its goal at x = -15: crossing x = -15 within
+    8 m of the goal reaches it (2.7 m aside on the road, or through the disc), the upper bound
+    counts the steps to that region, and a car still east of the line has not arrived."""
+    m = model(joint=True)
+    u = np.array([0.5])
+    straight = 7 * 3 + CUR
+    for y in (-0.2, 1.5):
+        _, r, _, t = m.step(particle((-14.9, y, math.pi, 1.0)), straight, u)
+        assert t[0] and r[0] > -100  # the goal: time and path penalties only
+    assert not m.step(particle((-12.0, -0.2, math.pi, 1.0)), straight, u)[3][0]
+    # 3 m short of the line and 7 m aside: the line is 3 m away, the disc 5.6 m; 0.45 m a step.
+    assert m.upper_bound(particle((-12.0, -4.5, math.pi, 1.0)))[0] == pytest.approx(-0.1 * math.ceil(3.0 / 0.45))
+    assert goal_reached(-15.5, -5.0, -15.0, 2.5, math.pi, 2.0) and not goal_reached(-15.5, -6.0, -15.0, 2.5, math.pi, 2.0)
 
 
 def test_bounds_are_ordered():

@@ -24,6 +24,7 @@ from ..despot.model import POMDP
 from ..physics.porca import PorcaParams
 from ..physics.vehicle import VehicleParams
 from .actions import DEC, N_JOINT, N_STEER
+from .goal import goal_gap
 from .layout import CAR_X, CAR_Y
 from .params import ModelParams, pack
 from .policy import braking_bound, rollouts, smart_action
@@ -47,12 +48,16 @@ class CrowdDrivingPOMDP(POMDP):
         self.discs = vehicle.discs()
         self.ctx: Context | None = None
 
-    def set_context(self, path: np.ndarray, goal: np.ndarray, ped_dirs: np.ndarray) -> None:
+    def set_context(self, path: np.ndarray, goal: np.ndarray, ped_dirs: np.ndarray,
+                    goal_heading: float | None = None) -> None:
         """path (P, 3) intended path; goal (2,); ped_dirs (n_peds, G, 2) unit walking
-        directions of each state pedestrian toward each goal."""
+        directions of each state pedestrian toward each goal; goal_heading: rad, the direction
+        the car leaves its goal along (:mod:`.goal`; None: the path's final heading)."""
         sc = self.scenario
+        path = np.ascontiguousarray(path, float)
+        heading = float(path[-1, 2] if goal_heading is None else goal_heading)
         self.ctx = Context(bool(self.joint), self.params.motion_model == "porca", int(self.params.n_peds),
-                           int(self.stop_id), np.ascontiguousarray(path, float), np.asarray(goal, float),
+                           int(self.stop_id), path, np.asarray(goal, float), heading,
                            np.ascontiguousarray(ped_dirs, float), self.prm, self.porca_cfg, *self.discs,
                            sc.obstacles, sc.grid)
 
@@ -72,9 +77,11 @@ class CrowdDrivingPOMDP(POMDP):
 
     def upper_bound(self, states):
         """Every step until the goal costs at least the time penalty, and the car covers at
-        most v_max dt per step: the time penalty of the straight-line distance at full speed."""
-        d = np.hypot(states[:, CAR_X] - self.goal[0], states[:, CAR_Y] - self.goal[1]) - self.params.goal_tolerance
-        n = np.ceil(np.maximum(d, 0.0) / (self.vehicle.max_speed * self.params.dt))
+        most v_max dt per step: the time penalty of the straight-line distance to the goal
+        region at full speed."""
+        d = goal_gap(states[:, CAR_X], states[:, CAR_Y], self.goal[0], self.goal[1], self.ctx.goal_heading,
+                     self.params.goal_tolerance)
+        n = np.ceil(d / (self.vehicle.max_speed * self.params.dt))
         if self.discount >= 1.0:
             return self.rewards.time * n
         return self.rewards.time * (1.0 - self.discount ** n) / (1.0 - self.discount)

@@ -31,6 +31,7 @@ from ..physics.porca import (
 from ..physics.pursuit import path_target
 from ..physics.vehicle import bicycle_step
 from .actions import ACC, DEC, decode
+from .goal import goal_reached
 from .layout import (
     ATTENTIVE,
     CAR_COLS,
@@ -78,7 +79,8 @@ class Context(NamedTuple):
 
     joint: 45 joint actions (else the decoupled 3).  porca: pedestrians by PORCA (else
     goal-directed).  n_peds: pedestrian slots.  stop_id: the stop intention's index.  path:
-    (P, 3) intended path.  goal: (2,) the car's goal.  ped_dirs: (n_peds, G, 2) unit walking
+    (P, 3) intended path.  goal: (2,) the car's goal; goal_heading: rad, the direction it
+    leaves the goal along (:mod:`.goal`).  ped_dirs: (n_peds, G, 2) unit walking
     directions of each slot toward each goal.  prm: the packed settings (:mod:`.params`).
     porca_cfg: ``PorcaParams.as_array()``.  disc_offsets / disc_radii: the car's PORCA discs.
     obstacles / grid: the map's buildings (:mod:`sumo_scenarios.geometry`).
@@ -90,6 +92,7 @@ class Context(NamedTuple):
     stop_id: int
     path: np.ndarray
     goal: np.ndarray
+    goal_heading: float
     ped_dirs: np.ndarray
     prm: np.ndarray
     porca_cfg: np.ndarray
@@ -272,8 +275,8 @@ def _outcome(row, idx, acc_id, gap_before, ctx):
     before the step (``gap_before``: :func:`_building_gap`) only when it moves closer to it or
     its own footprint touches it: it may drive out along or away from the wall, where otherwise
     every action, waiting included, would be a crash.  A rear axle beyond the map square is a
-    crash too: the simulator ends the drive there ("left_map"), and a joint planner that swerved
-    past its goal otherwise drove on off the map."""
+    crash too (the simulator ends the drive there, "left_map").  The goal region is
+    :func:`.goal.goal_reached`'s."""
     prm, n_peds, path, goal = ctx.prm, ctx.n_peds, ctx.path, ctx.goal
     x, y, yaw, v = row[CAR_X], row[CAR_Y], row[CAR_YAW], row[CAR_V]
     c, s = math.cos(yaw), math.sin(yaw)
@@ -282,7 +285,8 @@ def _outcome(row, idx, acc_id, gap_before, ctx):
         d_path = math.hypot(path[idx, 0] - x, path[idx, 1] - y)
         reward -= prm[K_PATH] * d_path
     was_near, clear_before = gap_before
-    if abs(x) > ctx.grid.half or abs(y) > ctx.grid.half:
+    at_goal = goal_reached(x, y, goal[0], goal[1], ctx.goal_heading, prm[K_GOAL_TOL])
+    if not at_goal and (abs(x) > ctx.grid.half or abs(y) > ctx.grid.half):
         crash = True  # off the map: the drive fails there, as in the authors' TRO model
     elif was_near:
         clear = footprint_clearance(x, y, yaw, prm[K_BODY_FRONT], prm[K_BODY_REAR], prm[K_BODY_HW], ctx.grid)
@@ -303,7 +307,7 @@ def _outcome(row, idx, acc_id, gap_before, ctx):
                 break
     if crash:
         return reward + prm[K_CRASH] * (v * v + prm[K_CRASH_BASE]), observe(row, n_peds, prm), True
-    if math.hypot(x - goal[0], y - goal[1]) <= prm[K_GOAL_TOL]:
+    if at_goal:
         return reward, observe(row, n_peds, prm), True
     return reward, observe(row, n_peds, prm), False
 

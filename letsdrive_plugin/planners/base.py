@@ -43,7 +43,9 @@ class Task:
     """The static part of a drive, given to :meth:`Planner.reset`: the map, the car's
     parameters, its goal (2,) and that goal's roadmap node, and a seed for any randomness.
     ``path`` (P, 3): x, y, yaw of a reference path to follow (a SUMO route's lanes) instead of
-    one the planner searches for itself."""
+    one the planner searches for itself.  ``goal_heading``: rad, the direction the car leaves
+    its goal along (the goal arm's; :mod:`~letsdrive_plugin.driving.goal`), None for the
+    intended path's final heading."""
 
     scenario: Scenario
     vehicle: VehicleParams
@@ -51,6 +53,7 @@ class Task:
     goal_node: int
     seed: int
     path: np.ndarray | None = None
+    goal_heading: float | None = None
 
 
 class Planner(ABC):

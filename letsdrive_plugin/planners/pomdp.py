@@ -86,7 +86,7 @@ class POMDPPlanner(Planner):
         self.observe(obs, path)
         row = np.array([car[0], car[1], car[2], car[3], idx], float)
         states, dirs = self.belief.sample(row, self.config.search.scenarios, self.params.n_peds, self.rng, obs.others)
-        self.model.set_context(path, self.task.goal, dirs)
+        self.model.set_context(path, self.task.goal, dirs, self.task.goal_heading)
         result = self.solver.search(states, self.rng)
         s = result.stats
         self._stats = {"trials": s.trials, "nodes": s.nodes, "max_depth": s.max_depth, "mean_depth": s.mean_depth,

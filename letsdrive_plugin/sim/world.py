@@ -7,7 +7,8 @@ loop (:mod:`letsdrive_plugin.sim.drive`) and the gymnasium env (:mod:`letsdrive_
 both run on it, so they end drives and count collisions alike, and an env episode with seed S
 starts exactly like ``letsdrive drive --seed S``.
 
-A drive ends when the car's rear axle is within ``goal_tolerance`` of its goal ("success"),
+A drive ends when the car's rear axle reaches its goal ("success": within ``goal_tolerance``
+of it, or across the goal's line beside it, :mod:`~letsdrive_plugin.driving.goal`),
 when it leaves the map square ("left_map"), at ``max_time`` ("timeout"), or — only with
 ``stop_on_collision`` — while the car touches a pedestrian or a building ("collision").
 Otherwise a collision is counted at its onset and the drive goes on, as in the paper's tables.
@@ -21,9 +22,10 @@ import numpy as np
 
 from sumo_scenarios import Scenario, UserError
 
+from ..driving.goal import goal_reached
 from ..physics.collision import car_discs, hits_building, pedestrians_hit
 from ..physics.porca import PorcaParams
-from ..physics.vehicle import CarState, VehicleParams
+from ..physics.vehicle import CarState, VehicleParams, wrap_angle
 from ..planners import Command, Observation, Task
 from .crowd import Crowd, CrowdConfig
 
@@ -104,6 +106,8 @@ class World:
         self.planner_seed = int(seeds[2].generate_state(1)[0])
         self.car = CarState(*pose, v=0.0)
         self.goal = scenario.ego_goals[self.goal_arm]
+        # The car leaves its goal arm outward, opposite to a start on that arm facing the junction.
+        self.goal_heading = float(wrap_angle(scenario.ego_starts[self.goal_arm][2] + math.pi))
         self.offsets, self.radii = vehicle.discs()
         disc_pos, _, _ = car_discs(self.car.x, self.car.y, self.car.yaw, self.car.v, self.offsets, self.radii)
         self.crowd = Crowd(scenario, np.random.default_rng(seeds[1]), crowd, porca, keep_clear=disc_pos)
@@ -122,7 +126,7 @@ class World:
     def task(self) -> Task:
         """What a planner is told before the drive."""
         return Task(self.scenario, self.vehicle, self.goal.copy(), self.scenario.ego_goal_node(self.goal_arm),
-                    self.planner_seed)
+                    self.planner_seed, goal_heading=self.goal_heading)
 
     @property
     def time(self) -> float:
@@ -159,7 +163,7 @@ class World:
     def _status(self) -> str:
         if self.contact.any and self.stop_on_collision:
             return "collision"
-        if self.goal_distance() <= self.goal_tolerance:
+        if goal_reached(self.car.x, self.car.y, self.goal[0], self.goal[1], self.goal_heading, self.goal_tolerance):
             return "success"
         if self.off_map():
             return "left_map"
