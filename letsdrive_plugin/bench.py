@@ -22,7 +22,8 @@
 - ``bench memory --drives N``: resident memory of one process driving N NH-PORCA drives
   (SUMO mirror on, a new SUMO each), sampled every 100 drives.
 - ``bench nets --arch NAME``: multiply-adds per image and milliseconds per batch of 20 images
-  (a search expansion's new nodes) of a network, torch on one thread, the median of repeats.
+  (a search expansion's new nodes) of a network on one thread, in ONNX Runtime (what the
+  planners run) and in torch, the median of repeats.
 """
 from __future__ import annotations
 
@@ -332,18 +333,27 @@ def bench_nets(arch: str, batch: int = 20, repeats: int = 30) -> dict:
 
     from .nets.architectures import IN_CHANNELS, count_macs, make_net
 
+    from .nets.checkpoint import export_onnx
+    from .nets.runtime import NetRunner
+
     torch.set_num_threads(1)  # a planner process serves its nets on its own core
     net = make_net(arch).eval()
     images = torch.rand(batch, IN_CHANNELS, 32, 32)
-    times = []
-    with torch.inference_mode():
+    runner = NetRunner(export_onnx(net))  # what the planners run: ONNX Runtime on one thread
+
+    def median_ms(call) -> float:
+        times = []
         for k in range(repeats + 3):  # three warm-up calls
             t0 = time.perf_counter()
-            net(images)
+            call()
             if k >= 3:
                 times.append(time.perf_counter() - t0)
-    return {"arch": arch, "macs": count_macs(net), "ms_per_batch20": float(np.median(times) * 1e3) * 20 / batch,
-            "batch": batch, "threads": 1, "runtime": f"torch {torch.__version__}",
+        return float(np.median(times) * 1e3) * 20 / batch
+
+    with torch.inference_mode():
+        torch_ms = median_ms(lambda: net(images))
+    return {"arch": arch, "macs": count_macs(net), "ms_per_batch20": median_ms(lambda: runner(images.numpy())),
+            "torch_ms_per_batch20": torch_ms, "batch": batch, "threads": 1, "runtime": "onnxruntime",
             "parameters": sum(p.numel() for p in net.parameters())}
 
 
