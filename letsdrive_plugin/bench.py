@@ -332,7 +332,6 @@ def bench_nets(arch: str, batch: int = 20, repeats: int = 30) -> dict:
     import torch
 
     from .nets.architectures import IN_CHANNELS, count_macs, make_net
-
     from .nets.checkpoint import export_onnx
     from .nets.runtime import NetRunner
 
