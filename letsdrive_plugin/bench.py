@@ -6,8 +6,10 @@
 - ``bench drive --peds N --mirror sumo|none``: simulated seconds per wall second of NH-PORCA
   drives (planner, crowd, collisions and the SUMO mirror all included).
 - ``bench planner --planner decoupled-pomdp|joint-pomdp --scenarios K --motion goal|porca``:
-  decisions per second, trials per decision and p95 decision wall time of a POMDP planner
-  at its default 0.3 s budget, on a 15 s drive among 20 pedestrians.
+  decisions per second, trials per decision, p95 decision wall time, nodes, depths and the
+  decision's time split (model, bounds, tree; history images and nets for the LeTS-Drive
+  planners) of a POMDP planner at its default 0.3 s budget, on a 15 s drive among 20
+  pedestrians.
 - ``bench hybrid-astar``: Hybrid A* time for every start/goal pair of every shipped map.
 - ``bench despot --problem P --time T --episodes N``: DESPOT on RockSample / Tag with the
   authors' settings (K 500, D 90, gamma 0.95, xi 0.95, lambda per problem): mean discounted

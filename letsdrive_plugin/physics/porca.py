@@ -225,10 +225,9 @@ def _no_constraints(n_peds, n_obstacle_vertices, cfg):
 
 
 @kernel
-def _pedestrian_constraints(i, row, pos, vel, sweep, n_peds, obstacles, cfg, dt, cc, edges):
+def _pedestrian_constraints(i, row, pos, vel, sweep, obstacles, cfg, dt, cc, edges):
     """Pedestrian ``i``'s car-free constraints into row ``row`` of ``cc`` (``sweep``:
     :func:`sweep_order`; ``edges``: :func:`~.orca.edge_buffers`)."""
-    # Each field bound once: every access to a tuple's array costs a reference count.
     nb, ped_lines = cc.nb, cc.ped_lines
     px, py, vx, vy = pos[i, 0], pos[i, 1], vel[i, 0], vel[i, 1]
     r = cfg[P_RADIUS]
@@ -250,7 +249,7 @@ def crowd_constraints(pos, vel, n_peds, obstacles, cfg, dt):
     edges = edge_buffers(obstacles)
     sweep = sweep_order(pos, n_peds)
     for i in range(n_peds):
-        _pedestrian_constraints(i, i, pos, vel, sweep, n_peds, obstacles, cfg, dt, cc, edges)
+        _pedestrian_constraints(i, i, pos, vel, sweep, obstacles, cfg, dt, cc, edges)
     return cc
 
 
@@ -401,7 +400,7 @@ def crowd_step(pos, vel, pref, patience, n_peds, veh_pos, veh_vel, veh_r,
     sweep = sweep_order(pos, n_peds)
     new_vel = np.empty((n_peds, 2))
     for i in range(n_peds):
-        _pedestrian_constraints(i, 0, pos, vel, sweep, n_peds, obstacles, cfg, dt, cc, edges)
+        _pedestrian_constraints(i, 0, pos, vel, sweep, obstacles, cfg, dt, cc, edges)
         patience[i] = _solve_pedestrian(i, 0, cc, pos, vel, pref[i, 0], pref[i, 1], patience[i], n_peds, veh_pos,
                                         veh_vel, veh_r, cfg, dt, buf)
         new_vel[i, 0], new_vel[i, 1] = buf.result[0], buf.result[1]
@@ -467,8 +466,7 @@ def pedestrian_responses(i, prefs, pos, vel, patience, n_peds, veh_pos, veh_vel,
     """PORCA velocity (G, 2) of pedestrian ``i`` for each candidate preferred velocity in
     ``prefs`` (G, 2), everybody else as they are: the attentive prediction of the belief."""
     cc = _no_constraints(1, obstacles.point.shape[0], cfg)
-    _pedestrian_constraints(i, 0, pos, vel, sweep_order(pos, n_peds), n_peds, obstacles, cfg, dt, cc,
-                            edge_buffers(obstacles))
+    _pedestrian_constraints(i, 0, pos, vel, sweep_order(pos, n_peds), obstacles, cfg, dt, cc, edge_buffers(obstacles))
     buf = solve_buffers(obstacles.point.shape[0], cfg, veh_pos.shape[0])
     out = np.empty((prefs.shape[0], 2))
     for g in range(prefs.shape[0]):
