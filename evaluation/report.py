@@ -1,5 +1,6 @@
 """summary.md and summary.csv: Table-I-style tables per map set and per map, with their
-plots beside them (summary.png per map set, summary-maps.png per map)."""
+plots beside them (summary.png per map set, summary-maps.png per map), and claims.md, the
+paper's claims checked per map set, where LeTS-Drive drove."""
 from __future__ import annotations
 
 import csv
@@ -10,6 +11,7 @@ from pathlib import Path
 
 from sumo_scenarios import UserError, map_sets
 
+from .claims import LETS_DRIVE, claims_markdown
 from .metrics import summarize
 from .plots import plot_groups
 
@@ -58,6 +60,9 @@ def write_summary(rows: list[dict], out_dir: Path, columns: tuple[str, ...] = CO
                              "settings": settings, "drives": len(group),
                              **{f"{c}_{k}": getattr(s[c], k) for c in columns for k in ("mean", "se", "n")}})
         md.append("")
+    if any(r["planner"] == LETS_DRIVE for r in rows):
+        md += ["The paper's claims on these drives: [claims.md](claims.md).", ""]
+        _write_claims(rows, out_dir / "claims.md")
     md_path, csv_path = out_dir / "summary.md", out_dir / "summary.csv"
     md_path.write_text("\n".join(md + ["![per map set](summary.png)", "", "![per map](summary-maps.png)", ""]))
     if rows:
@@ -69,6 +74,22 @@ def write_summary(rows: list[dict], out_dir: Path, columns: tuple[str, ...] = CO
             w.writeheader()
             w.writerows(csv_rows)
     return md_path, csv_path
+
+
+def _claims_sections(rows: list[dict], level: str = "##") -> list[str]:
+    """The paper's claims checked on each map set of ``rows`` (markdown)."""
+    by_set: dict[str, list[dict]] = defaultdict(list)
+    for r in rows:
+        by_set[map_set_of(r["map"])].append(r)
+    md = ["Each planner against LeTS-Drive on the drives both ran (same map and seed), real-time budgets only;",
+          "rates ± binomial standard error. A claim holds when the point estimates satisfy it.", ""]
+    for set_name, group in sorted(by_set.items()):
+        md += [f"{level} {set_name} maps", "", *claims_markdown(group, set_name), ""]
+    return md
+
+
+def _write_claims(rows: list[dict], path: Path) -> None:
+    path.write_text("\n".join(["# The paper's claims", "", *_claims_sections(rows)]))
 
 
 def read_rows(run: Path) -> list[dict]:
@@ -110,6 +131,8 @@ def write_report(runs: list[Path], out: Path) -> Path:
         if (run / "summary.png").exists():
             md += ["", f"![{run} per map set]({os.path.relpath(run / 'summary.png', out.parent)})"]
         md.append("")
+        if any(r["planner"] == LETS_DRIVE for r in rows):
+            md += ["### The paper's claims", "", *_claims_sections(rows, "####")]
     paper_header = "| algorithm | collision rate | success rate | time-to-goal (s) | # decelerations |"
     md += ["## The paper (Cai et al., RSS 2019)", "", "Table I, training maps:", "", paper_header, "|---|---|---|---|---|",
            *_paper_rows(TABLE_I), ""]

@@ -39,6 +39,29 @@ def test_metrics_follow_the_paper_definitions():
     assert s["success_rate"].se == pytest.approx((0.75 * 0.25 / 20) ** 0.5)
 
 
+def test_the_paper_claims_compare_planners_on_the_drives_they_share():
+    """LeTS-Drive against the expert on four shared drives (and one only it ran): safer, 0.75 x
+    the expert's time where both arrived, fewer brakes; a trial-budget row does not count."""
+    from evaluation.claims import check_claims
+
+    def drive(planner, seed, collision=False, time=20.0, decel=3, **extra):
+        return dict(ROW, map="cross-10", planner=planner, seed=seed, collision=collision, success=True,
+                    time_to_goal=time, decelerations=decel, **extra)
+
+    rows = [drive("lets-drive", s, time=15.0, decel=1) for s in range(5)]
+    rows += [drive("decoupled-pomdp", s, collision=s == 0) for s in range(4)]
+    rows += [drive("decoupled-pomdp", 9, planner_config={"trials": 10})]
+    claims = {c.text.split(" (")[0]: c for c in check_claims(rows, "train")}
+    assert claims["LeTS-Drive is as safe as the Decoupled expert"].verdict == "holds"
+    assert claims["LeTS-Drive is as safe as the Decoupled expert"].ours.endswith("0.250 ± 0.217 (n = 4)")
+    ratio = claims["LeTS-Drive reaches the goal in <= 0.8 x the Decoupled expert's time"]
+    assert ratio.verdict == "holds" and ratio.ours.startswith("0.75") and ratio.paper == "0.69"
+    assert claims["LeTS-Drive collision rate <= 0.01"].verdict == "holds"
+    assert claims["LeTS-Drive is safer and arrives as often as LeTS-Drive-Imitation"].verdict == "not run"
+    rows.append(drive("lets-drive", 5, collision=True))
+    assert {c.text: c.verdict for c in check_claims(rows, "train")}["LeTS-Drive collision rate <= 0.01"] == "fails"
+
+
 def die_once(job):
     """Kills its worker the first time it sees job 3 (a marker file remembers)."""
     marker, value = job
