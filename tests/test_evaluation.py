@@ -237,3 +237,14 @@ def test_search_option_sets_the_search_planners_bounds():
     assert search_modes(None, ["joint-pomdp"]) == {}
     assert make_planner("joint-pomdp").config.search.lazy
     assert not make_planner("joint-pomdp", **search_modes("eager", ["joint-pomdp"])["joint-pomdp"]).config.search.lazy
+
+
+def test_value_depth_option_reaches_only_the_planners_with_a_value_net():
+    from letsdrive_plugin.runs.options import value_depths
+    from sumo_scenarios import UserError
+
+    assert value_depths(5, ["nh-porca", "lets-drive", "lets-drive-prior"]) == {"lets-drive": {"value_depth": 5}}
+    assert value_depths(None, ["lets-drive"]) == {}
+    for depth, planners in ((5, ["joint-pomdp"]), (-1, ["lets-drive"])):
+        with pytest.raises(UserError, match="--value-depth"):
+            value_depths(depth, planners)

@@ -174,6 +174,31 @@ def test_value_net_output_lands_in_the_new_nodes_lower_bounds(checkpoint):
     assert root.weight == pytest.approx(1.0) and root.default_value == pytest.approx(value, rel=1e-5)
 
 
+def test_value_depth_leaves_the_shallower_nodes_to_rollouts(checkpoint):
+    """With ``value_depth=2`` the root and the depth-1 nodes take the default policy's
+    rollouts (as the prior-only planner's root does), deeper ones the net's value."""
+    out, _ = checkpoint
+    from letsdrive_plugin.despot.tree import BeliefNode
+
+    def search(**options):
+        planner = make_planner("lets-drive", checkpoint=str(out), trials=6, **options)
+        planner.reset(_task())
+        planner.act(_obs())
+        return planner, planner.solver.tree
+
+    _, rolled = search(value=False)
+    gated, tree = search(value_depth=2)
+    root = BeliefNode(tree, 0)
+    net_root = float(gated.nets.net(gated.nets.images([root]))[2][0]) * 10.0
+    assert root.default_value == BeliefNode(rolled, 0).default_value != pytest.approx(net_root, rel=1e-5)
+    deep = [BeliefNode(tree, i) for i in range(tree.n_beliefs) if tree.bi[i, 0] == 2 and tree.bf[i, 0] > -np.inf][:1]
+    assert deep  # a bounded depth-2 node took the net's value (x 10, times its weight) as its default value
+    value = float(gated.nets.net(gated.nets.images(deep))[2][0]) * 10.0
+    assert deep[0].default_value == pytest.approx(value * deep[0].weight, rel=1e-5)
+    with pytest.raises(UserError, match="value_depth"):
+        make_planner("lets-drive", checkpoint=str(out), value_depth=-1)
+
+
 def test_a_one_hot_prior_leads_the_first_trials(checkpoint):
     out, _ = checkpoint
     planner = make_planner("lets-drive", checkpoint=str(out), trials=4, value=False)

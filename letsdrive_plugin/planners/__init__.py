@@ -22,6 +22,8 @@ PLANNERS = {
 SEARCH_PLANNERS = ("decoupled-pomdp", "joint-pomdp", "lets-drive", "lets-drive-prior", "lets-drive-value")
 # Planners that run the networks and so take a ``checkpoint`` (a folder from ``letsdrive train``).
 NET_PLANNERS = ("lets-drive", "lets-drive-prior", "lets-drive-value", "lets-drive-imitation")
+# Planners whose search takes the value net's bounds, and so a ``value_depth``.
+VALUE_PLANNERS = ("lets-drive", "lets-drive-value")
 
 
 def make_planner(name: str, **config) -> Planner:
@@ -38,9 +40,10 @@ def make_planner(name: str, **config) -> Planner:
 
 
 def planner_options(name: str, trials: int | None = None, time: float | None = None,
-                    checkpoint: str | None = None) -> dict:
-    """The options of planner ``name`` for a trial budget, a CPU-time budget (s per decision)
-    and a networks' checkpoint, refusing those the planner does not take."""
+                    checkpoint: str | None = None, value_depth: int | None = None) -> dict:
+    """The options of planner ``name`` for a trial budget, a CPU-time budget (s per decision),
+    a networks' checkpoint and the value net's shallowest depth, refusing those the planner
+    does not take."""
     options = {k: v for k, v in (("trials", trials), ("time", time)) if v is not None}
     if options and name not in SEARCH_PLANNERS:
         raise UserError(f"--trials/--budget apply to the search planners ({', '.join(SEARCH_PLANNERS)}), not {name}")
@@ -48,8 +51,14 @@ def planner_options(name: str, trials: int | None = None, time: float | None = N
         if name not in NET_PLANNERS:
             raise UserError(f"--checkpoint applies to the planners with networks ({', '.join(NET_PLANNERS)}), not {name}")
         options["checkpoint"] = checkpoint
+    if value_depth is not None:
+        if name not in VALUE_PLANNERS:
+            raise UserError(f"--value-depth applies to {', '.join(VALUE_PLANNERS)}, not {name}")
+        if value_depth < 0:
+            raise UserError("--value-depth must be >= 0")
+        options["value_depth"] = value_depth
     return options
 
 
-__all__ = ["Command", "NET_PLANNERS", "Observation", "PLANNERS", "Planner", "SEARCH_PLANNERS", "Task", "make_planner",
-           "planner_options"]
+__all__ = ["Command", "NET_PLANNERS", "Observation", "PLANNERS", "Planner", "SEARCH_PLANNERS", "Task", "VALUE_PLANNERS",
+           "make_planner", "planner_options"]

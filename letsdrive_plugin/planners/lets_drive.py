@@ -7,7 +7,9 @@ and LeTS-Drive-Imitation, the policy net alone.
   policy is the PUCT prior (c = 2, the RSS code's form with scenario-weighted counts) and the
   value (x 10) each new node's lower bound and default value, with the prior's best action as
   its default move (eq. 6); the root action is the best lower bound plus the RSS code's visit
-  tie-break 0.5 sqrt(N_a / N).  ``prior=False`` / ``value=False`` switch either part off.
+  tie-break 0.5 sqrt(N_a / N).  ``prior=False`` / ``value=False`` switch either part off;
+  ``value_depth=d`` gives the value only to nodes at depth >= d and the default policy's
+  rollouts to those above (the authors' later code queries it at the depth-5 frontier only).
 - ``lets-drive-imitation``: at 3 Hz, the policy net's most likely steering bin (its centre
   angle) and acceleration, on the same Hybrid A* path input.
 
@@ -40,9 +42,10 @@ class NetGuidance:
     """The nets as the solver's :class:`~letsdrive_plugin.despot.Guidance`: one forward pass
     per expansion, over all of its new nodes (``calls`` counts them)."""
 
-    def __init__(self, net: NetRunner, raster: HistoryRaster, n_peds: int, prior: bool = True, value: bool = True):
+    def __init__(self, net: NetRunner, raster: HistoryRaster, n_peds: int, prior: bool = True, value: bool = True,
+                 value_depth: int = 0):
         self.net, self.raster, self.n_peds = net, raster, n_peds
-        self.use_prior, self.use_value = prior, value
+        self.use_prior, self.use_value, self.value_depth = prior, value, value_depth
         self.calls = 0
         self.raster_s = self.nets_s = 0.0  # wall seconds drawing images / in the nets since set_context
         self._last = None
@@ -108,26 +111,29 @@ class NetGuidance:
         return self._outputs(nodes)[0] if self.use_prior else None
 
     def value(self, nodes):
-        if not self.use_value:
+        if not self.use_value or nodes[0].depth < self.value_depth:  # one expansion's nodes share a depth
             return None
         prior, value = self._outputs(nodes)
         return value, prior.argmax(axis=1)
 
 
 class LetsDrive(POMDPPlanner):
-    """The guided joint-action planner; ``prior`` / ``value`` switch the nets' parts."""
+    """The guided joint-action planner; ``prior`` / ``value`` switch the nets' parts and
+    ``value_depth`` is the shallowest depth whose new nodes take the value net's bound."""
 
     def __init__(self, config: POMDPPlannerConfig, checkpoint: str | None = None, prior: bool = True,
-                 value: bool = True):
+                 value: bool = True, value_depth: int = 0):
         super().__init__(True, config)
+        if int(value_depth) != value_depth or value_depth < 0:
+            raise ValueError(f"value_depth must be a non-negative integer, got {value_depth!r}")
         self.net, self.manifest = load_runner(checkpoint)
-        self.use_prior, self.use_value = prior, value
+        self.use_prior, self.use_value, self.value_depth = prior, value, int(value_depth)
 
     def guidance(self, task: Task) -> NetGuidance:
         layout = HistoryLayout()  # the images the checkpoint was checked against
         self.history = History(layout.frames)
         self.nets = NetGuidance(self.net, HistoryRaster(task.scenario, layout, task.vehicle), self.params.n_peds,
-                                self.use_prior, self.use_value)
+                                self.use_prior, self.use_value, self.value_depth)
         return self.nets
 
     def observe(self, obs: Observation, path: np.ndarray) -> None:
@@ -174,8 +180,9 @@ class LetsDriveImitation(Planner):
         return self.intended.remaining()
 
 
-def lets_drive(checkpoint: str | None = None, prior: bool = True, value: bool = True, **options) -> LetsDrive:
-    planner = LetsDrive(POMDPPlannerConfig.from_flat(GUIDED_SEARCH, **options), checkpoint, prior, value)
+def lets_drive(checkpoint: str | None = None, prior: bool = True, value: bool = True, value_depth: int = 0,
+               **options) -> LetsDrive:
+    planner = LetsDrive(POMDPPlannerConfig.from_flat(GUIDED_SEARCH, **options), checkpoint, prior, value, value_depth)
     planner.name = "lets-drive" if prior and value else ("lets-drive-prior" if prior else "lets-drive-value")
     return planner
 

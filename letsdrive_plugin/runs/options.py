@@ -6,7 +6,7 @@ import argparse
 
 from sumo_scenarios import UserError, load_scenario, resolve_maps
 
-from ..planners import NET_PLANNERS, PLANNERS, SEARCH_PLANNERS
+from ..planners import NET_PLANNERS, PLANNERS, SEARCH_PLANNERS, VALUE_PLANNERS
 from .jobs import EpisodeJob, make_jobs
 
 
@@ -26,6 +26,9 @@ def add_batch_arguments(p: argparse.ArgumentParser) -> None:
                         "or eager (every new node at expansion); default: each planner's own")
     p.add_argument("--checkpoint", default=None, metavar="DIR",
                    help="the networks' checkpoint for the LeTS-Drive planners (default: the shipped one)")
+    p.add_argument("--value-depth", type=int, default=None, metavar="D",
+                   help="lets-drive / lets-drive-value: the value net bounds new nodes at depth >= D only, rollouts "
+                        "above (default 0: every node)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     p.add_argument("--executor", default="local",
                    help="local (worker processes here), ray (a local Ray started on demand), or an existing "
@@ -91,6 +94,18 @@ def search_modes(mode: str | None, planners: list[str]) -> dict[str, dict]:
     return {p: {"lazy": mode == "lazy"} for p in searched}
 
 
+def value_depths(depth: int | None, planners: list[str]) -> dict[str, dict]:
+    """``--value-depth D`` as {planner: {"value_depth": D}} for the planners with a value net."""
+    if depth is None:
+        return {}
+    valued = [p for p in planners if p in VALUE_PLANNERS]
+    if not valued:
+        raise UserError(f"--value-depth applies to {', '.join(VALUE_PLANNERS)}, none of which runs here")
+    if depth < 0:
+        raise UserError("--value-depth must be >= 0")
+    return {p: {"value_depth": depth} for p in valued}
+
+
 def planner_configs(args: argparse.Namespace, planners: list[str]) -> dict[str, dict]:
     """Check the planner names and turn ``--trials`` and ``--checkpoint`` into each planner's
     configuration overrides."""
@@ -98,7 +113,7 @@ def planner_configs(args: argparse.Namespace, planners: list[str]) -> dict[str, 
         if name not in PLANNERS:
             raise UserError(f"unknown planner {name!r}; known planners: {', '.join(PLANNERS)}")
     configs = trial_budgets(args.trials, planners)
-    for name, extra in search_modes(args.search, planners).items():
+    for name, extra in (*search_modes(args.search, planners).items(), *value_depths(args.value_depth, planners).items()):
         configs[name] = {**configs.get(name, {}), **extra}
     for name, extra in checkpoint_configs(args.checkpoint, planners).items():
         configs[name] = {**configs.get(name, {}), **extra}

@@ -26,6 +26,9 @@ def drive_parser() -> ArgumentParser:
     p.add_argument("--budget", type=float, default=None, help="search planners: CPU seconds per decision")
     p.add_argument("--checkpoint", default=None, metavar="DIR",
                    help="LeTS-Drive planners: the networks' checkpoint (default: the shipped one)")
+    p.add_argument("--value-depth", type=int, default=None, metavar="D",
+                   help="lets-drive / lets-drive-value: the value net bounds new nodes at depth >= D only, rollouts "
+                        "above (default 0: every node)")
     p.add_argument("--render", default=None, metavar="FILE", help="write an animation (.gif or .mp4)")
     p.add_argument("--fps", type=float, default=10.0, help="animation frames per second")
     p.add_argument("--fcd", default=None, metavar="FILE",
@@ -84,7 +87,7 @@ def main(argv: list[str]) -> int:
     config = replace(config, sumo_args=tuple(sumo_args))
     from ..planners import make_planner, planner_options
 
-    budget = planner_options(args.planner, args.trials, args.budget, args.checkpoint)
+    budget = planner_options(args.planner, args.trials, args.budget, args.checkpoint, args.value_depth)
     planner = make_planner(args.planner, **budget)
     bar, on_step = _progress(config.max_time, not args.no_progress and sys.stderr.isatty())
     try:
