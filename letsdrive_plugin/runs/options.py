@@ -46,14 +46,20 @@ def make_executor(args: argparse.Namespace):
     return RayExecutor(None if args.executor == "ray" else args.executor, workers=args.workers)
 
 
+def _taking(flag: str, kind: str, eligible: tuple[str, ...], planners: list[str]) -> list[str]:
+    """The planners among ``planners`` that take ``flag``; one error line if none does."""
+    chosen = [p for p in planners if p in eligible]
+    if not chosen:
+        raise UserError(f"{flag} applies to {kind} ({', '.join(eligible)}), none of which runs here")
+    return chosen
+
+
 def checkpoint_configs(checkpoint: str | None, planners: list[str]) -> dict[str, dict]:
     """``--checkpoint`` as {planner: {"checkpoint": path}} for the planners that run the
     networks, checked once here (one clear error before any drive)."""
     if checkpoint is None:
         return {}
-    nets = [p for p in planners if p in NET_PLANNERS]
-    if not nets:
-        raise UserError(f"--checkpoint applies to the planners with networks ({', '.join(NET_PLANNERS)}), none of which runs here")
+    nets = _taking("--checkpoint", "the planners with networks", NET_PLANNERS, planners)
     from ..nets.runtime import load_runner
 
     load_runner(checkpoint)
@@ -78,7 +84,7 @@ def trial_budgets(spec: str | None, planners: list[str]) -> dict[str, dict]:
         else:
             out[name] = {"trials": n}
     if not out:
-        raise UserError(f"--trials applies to the search planners ({', '.join(SEARCH_PLANNERS)}), none of which runs here")
+        _taking("--trials", "the search planners", SEARCH_PLANNERS, [])
     if any(c["trials"] < 1 for c in out.values()):
         raise UserError("--trials must be >= 1")
     return out
@@ -88,19 +94,14 @@ def search_modes(mode: str | None, planners: list[str]) -> dict[str, dict]:
     """``--search lazy|eager`` as {planner: {"lazy": bool}} for the search planners."""
     if mode is None:
         return {}
-    searched = [p for p in planners if p in SEARCH_PLANNERS]
-    if not searched:
-        raise UserError(f"--search applies to the search planners ({', '.join(SEARCH_PLANNERS)}), none of which runs here")
-    return {p: {"lazy": mode == "lazy"} for p in searched}
+    return {p: {"lazy": mode == "lazy"} for p in _taking("--search", "the search planners", SEARCH_PLANNERS, planners)}
 
 
 def value_depths(depth: int | None, planners: list[str]) -> dict[str, dict]:
     """``--value-depth D`` as {planner: {"value_depth": D}} for the planners with a value net."""
     if depth is None:
         return {}
-    valued = [p for p in planners if p in VALUE_PLANNERS]
-    if not valued:
-        raise UserError(f"--value-depth applies to {', '.join(VALUE_PLANNERS)}, none of which runs here")
+    valued = _taking("--value-depth", "the planners with a value net", VALUE_PLANNERS, planners)
     if depth < 0:
         raise UserError("--value-depth must be >= 0")
     return {p: {"value_depth": depth} for p in valued}
