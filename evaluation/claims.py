@@ -35,7 +35,7 @@ def _by_drive(rows: list[dict], planner: str) -> dict[tuple, dict]:
 
 def _paper(map_set: str, planner: str) -> tuple | None:
     """The paper's (collision, success, time, time se, decelerations, se): Table I on the
-    training maps, the mean over Table II's three maps on the test maps."""
+    training maps, each column's mean over Table II's three maps on the test maps."""
     if map_set == "train":
         return TABLE_I.get(planner)
     rows = [maps[planner] for maps in TABLE_II.values() if planner in maps]
@@ -83,8 +83,8 @@ def check_claims(rows: list[dict], map_set: str) -> list[Claim]:
         both = [k for k in shared if ld[k]["success"] and expert[k]["success"]]
         ta, tb = mean(ld[k]["time_to_goal"] for k in both), mean(expert[k]["time_to_goal"] for k in both)
         ratio = ta.mean / tb.mean if both else float("nan")
-        paper_ratio = (f"{_paper(map_set, LETS_DRIVE)[2] / _paper(map_set, EXPERT)[2]:.2f}"
-                       if _paper(map_set, LETS_DRIVE) and _paper(map_set, EXPERT) else "-")
+        theirs, expert_theirs = _paper(map_set, LETS_DRIVE), _paper(map_set, EXPERT)
+        paper_ratio = f"{theirs[2] / expert_theirs[2]:.2f}" if theirs and expert_theirs else "-"
         claims.append(Claim(texts[1], f"{ratio:.2f} ({ta.fmt(1)} s vs {tb.fmt(1)} s, n = {len(both)})", paper_ratio,
                             _verdict(bool(both) and ratio <= MAX_TIME_RATIO)))
         da, db = mean(ld[k]["decelerations"] for k in shared), mean(expert[k]["decelerations"] for k in shared)
