@@ -78,13 +78,11 @@ def trial_budgets(spec: str | None, planners: list[str]) -> dict[str, dict]:
     out = {}
     for name, n in pairs:
         if name is None:
-            out.update({p: {"trials": n} for p in planners if p in SEARCH_PLANNERS})
+            out.update({p: {"trials": n} for p in _taking("--trials", "the search planners", SEARCH_PLANNERS, planners)})
         elif name not in SEARCH_PLANNERS:
             raise UserError(f"--trials: {name} is not a search planner ({', '.join(SEARCH_PLANNERS)})")
         else:
             out[name] = {"trials": n}
-    if not out:
-        _taking("--trials", "the search planners", SEARCH_PLANNERS, [])
     if any(c["trials"] < 1 for c in out.values()):
         raise UserError("--trials must be >= 1")
     return out
