@@ -339,7 +339,7 @@ def bench_nets(arch: str, batch: int = 20, repeats: int = 30) -> dict:
 
     torch.set_num_threads(1)  # a planner process serves its nets on its own core
     net = make_net(arch).eval()
-    images = torch.rand(batch, IN_CHANNELS, 32, 32)
+    images, speed = torch.rand(batch, IN_CHANNELS, 32, 32), torch.rand(batch) * 1.5
     runner = NetRunner(export_onnx(net))  # what the planners run: ONNX Runtime on one thread
 
     def median_ms(call) -> float:
@@ -352,8 +352,8 @@ def bench_nets(arch: str, batch: int = 20, repeats: int = 30) -> dict:
         return float(np.median(times) * 1e3) * 20 / batch
 
     with torch.inference_mode():
-        torch_ms = median_ms(lambda: net(images))
-    return {"arch": arch, "macs": count_macs(net), "ms_per_batch20": median_ms(lambda: runner(images.numpy())),
+        torch_ms = median_ms(lambda: net(images, speed))
+    return {"arch": arch, "macs": count_macs(net), "ms_per_batch20": median_ms(lambda: runner(images.numpy(), speed.numpy())),
             "torch_ms_per_batch20": torch_ms, "batch": batch, "threads": 1, "runtime": "onnxruntime",
             "parameters": sum(p.numel() for p in net.parameters())}
 

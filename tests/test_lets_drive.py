@@ -55,9 +55,9 @@ def test_a_checkpoint_round_trips_and_bad_ones_are_one_clear_error(checkpoint, t
     out, _ = checkpoint
     net, manifest = load_checkpoint(out)
     trained, _ = load_checkpoint(out)
-    x = torch.rand(3, 9, 32, 32)
+    x, v = torch.rand(3, 9, 32, 32), torch.rand(3)
     with torch.no_grad():
-        assert all(torch.equal(a, b) for a, b in zip(net(x), trained(x)))
+        assert all(torch.equal(a, b) for a, b in zip(net(x, v), trained(x, v)))
     with pytest.raises(CheckpointError, match="trained on other images.*frames=4.*frames=3"):
         load_checkpoint(out, HistoryLayout(frames=3))
     with pytest.raises(CheckpointError, match="no manifest.json"):
@@ -82,15 +82,16 @@ def test_onnx_runtime_serves_the_torch_net(checkpoint, tmp_path):
     net, manifest = load_checkpoint(out)
     runner, _ = load_runner(out)
     x = np.random.default_rng(0).random((5, 9, 32, 32), np.float32)
+    v = np.linspace(0.0, 1.5, 5, dtype=np.float32)
     with torch.no_grad():
-        want = [t.numpy() for t in net(torch.from_numpy(x))]
-    for got, ref in zip(runner(x), want):
+        want = [t.numpy() for t in net(torch.from_numpy(x), torch.from_numpy(v))]
+    for got, ref in zip(runner(x, v), want):
         assert got.shape == ref.shape and np.allclose(got, ref, atol=1e-4)
     # A model.pt replaced after its export: the stale model.onnx is not used, model.pt is exported again.
     stale = tmp_path / "stale"
     save_checkpoint(make_net("tiny"), stale)
     (stale / "model.pt").write_bytes((out / "model.pt").read_bytes())
-    assert np.allclose(load_runner(stale)[0](x)[0], want[0], atol=1e-4)
+    assert np.allclose(load_runner(stale)[0](x, v)[0], want[0], atol=1e-4)
     manifest = json.loads((stale / "manifest.json").read_text())
     manifest["onnx_of"] = file_sha256(stale / "model.pt")
     (stale / "model.onnx").write_bytes(b"not onnx")
@@ -121,7 +122,7 @@ def test_the_lazy_guided_search_calls_the_nets_once_per_action_it_takes(checkpoi
     planner.reset(_task())
     seen, opened = [], []
     run = planner.nets.net
-    planner.nets.net = lambda x: seen.append(len(x)) or run(x)
+    planner.nets.net = lambda x, v: seen.append(len(x)) or run(x, v)
     bound = planner.solver._open
     planner.solver._open = lambda q: opened.append(q) or bound(q)
     planner.act(_obs())
@@ -146,7 +147,8 @@ def test_a_batch_of_node_images_is_each_node_drawn_alone(checkpoint):
     deep = [i for i in range(tree.n_beliefs) if tree.bi[i, 0] >= 2 and tree.bf[i, 0] > -np.inf][:6]
     nodes = [BeliefNode(tree, 0)] + [BeliefNode(tree, i) for i in deep]
     assert len(nodes) > 3
-    batch = nets.images(nodes)
+    batch, speeds = nets.images(nodes)
+    assert np.array_equal(speeds, [node.states[0, 3] for node in nodes])  # CAR_V of each node's first scenario
     for node, image in zip(nodes, batch):
         s, rows, b = node.scenarios[0], [], node
         while b is not None and len(rows) < 4:
@@ -170,7 +172,7 @@ def test_value_net_output_lands_in_the_new_nodes_lower_bounds(checkpoint):
     from letsdrive_plugin.despot.tree import BeliefNode
 
     root = BeliefNode(planner.solver.tree, 0)
-    value = float(planner.nets.net(planner.nets.images([root]))[2][0]) * 10.0
+    value = float(planner.nets.net(*planner.nets.images([root]))[2][0]) * 10.0
     assert root.weight == pytest.approx(1.0) and root.default_value == pytest.approx(value, rel=1e-5)
 
 
@@ -189,11 +191,11 @@ def test_value_depth_leaves_the_shallower_nodes_to_rollouts(checkpoint):
     _, rolled = search(value=False)
     gated, tree = search(value_depth=2)
     root = BeliefNode(tree, 0)
-    net_root = float(gated.nets.net(gated.nets.images([root]))[2][0]) * 10.0
+    net_root = float(gated.nets.net(*gated.nets.images([root]))[2][0]) * 10.0
     assert root.default_value == BeliefNode(rolled, 0).default_value != pytest.approx(net_root, rel=1e-5)
     deep = [BeliefNode(tree, i) for i in range(tree.n_beliefs) if tree.bi[i, 0] == 2 and tree.bf[i, 0] > -np.inf][:1]
     assert deep  # a bounded depth-2 node took the net's value (x 10, times its weight) as its default value
-    value = float(gated.nets.net(gated.nets.images(deep))[2][0]) * 10.0
+    value = float(gated.nets.net(*gated.nets.images(deep))[2][0]) * 10.0
     assert deep[0].default_value == pytest.approx(value * deep[0].weight, rel=1e-5)
     with pytest.raises(UserError, match="value_depth"):
         make_planner("lets-drive", checkpoint=str(out), value_depth=-1)

@@ -17,7 +17,7 @@ from letsdrive_plugin.nets.heads import (
 def test_every_architecture_maps_history_images_to_the_three_heads(arch):
     net = make_net(arch).eval()
     with torch.no_grad():
-        steer, accel, value = net(torch.rand(5, IN_CHANNELS, 32, 32))
+        steer, accel, value = net(torch.rand(5, IN_CHANNELS, 32, 32), torch.rand(5))
     assert steer.shape == (5, STEER_BINS) and accel.shape == (5, 3) and value.shape == (5,)
     assert torch.isfinite(steer).all() and torch.isfinite(value).all()
 
@@ -47,3 +47,18 @@ def test_the_prior_is_a_distribution_over_the_joint_actions_that_follows_the_hea
     # The label of an angle and the prior's steering values agree: bin k spans values k and k + 1.
     angles = np.radians(np.arange(-35, 35, 5) + 2.5)  # bin centres
     assert list(steer_bins(angles, np.radians(35))) == list(range(STEER_BINS))
+
+
+def test_the_speed_input_reaches_every_head_and_images_only_nets_ignore_it():
+    torch.manual_seed(0)
+    images = torch.rand(2, IN_CHANNELS, 32, 32).repeat(2, 1, 1, 1)
+    speed = torch.tensor([0.0, 0.0, 1.5, 1.5])
+    with torch.no_grad():
+        moving = make_net("tiny").eval()(images, speed)
+        still = make_net("tiny-images").eval()(images, speed)
+    for head in moving:
+        assert not torch.allclose(head[:2], head[2:])  # same images, another speed: other outputs
+    for head in still:
+        assert torch.equal(head[:2], head[2:])
+    with pytest.raises(ValueError, match="speed"):
+        make_net("tiny")(images)

@@ -1,7 +1,8 @@
 """Network training (paper §IV-B): imitate the expert's steering and acceleration and learn the
 value of its drives, on a dataset from :mod:`training.collect`.
 
-Losses as the authors' (``authors-code-facts.md`` §3.2): cross-entropy on the 14 steering
+The nets see each sample's history images and, where the architecture takes it, the car's
+speed at the decision.  Losses as the authors' (``authors-code-facts.md`` §3.2): cross-entropy on the 14 steering
 classes, cross-entropy on the three accelerations, mean squared error on the value / 10; total
 (2 steer + accel + value) / 4.  Adam, the learning rate cut by 0.3 when the validation loss
 stalls for two epochs, early stopping after ``patience`` epochs without improvement.  The
@@ -24,6 +25,7 @@ import math
 import os
 import sys
 import time
+from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
@@ -55,8 +57,8 @@ def split_by_drive(maps: np.ndarray, seeds: np.ndarray, val_fraction: float, see
     return np.flatnonzero(~is_val), np.flatnonzero(is_val)
 
 
-def _losses(net, images, steer, accel, value, torch, accel_weights=None):
-    s, a, v = net(images)
+def _losses(net, images, speed, steer, accel, value, torch, accel_weights=None):
+    s, a, v = net(images, speed)
     ce = torch.nn.functional.cross_entropy
     parts = (ce(s, steer), ce(a, accel, weight=accel_weights), torch.mean((v - value) ** 2))
     return (2 * parts[0] + parts[1] + parts[2]) / 4, (s, a, v)
@@ -105,6 +107,7 @@ def train(data: Path, out: Path, arch: str = "tiny", epochs: int = 50, batch: in
     torch.set_num_threads(threads)
     torch.manual_seed(seed)
     images = torch.from_numpy(samples["images"].astype(np.float32))
+    speed = torch.from_numpy(samples["speed"].astype(np.float32))
     steer = torch.from_numpy(samples["steer_bin"].astype(np.int64))
     accel = torch.from_numpy(samples["acc_id"].astype(np.int64))
     value = torch.from_numpy(samples["value"].astype(np.float32) / VALUE_SCALE)
@@ -121,8 +124,8 @@ def train(data: Path, out: Path, arch: str = "tiny", epochs: int = 50, batch: in
     rng = torch.Generator().manual_seed(seed)
     if state_file.exists():
         state = torch.load(state_file, weights_only=False)
-        if (state["arch"], state["dataset"], state.get("balance_accel", False)) != (arch, dataset_hash(data),
-                                                                                     balance_accel):
+        if (state["arch"], state.get("config"), state["dataset"], state.get("balance_accel", False)) != (
+                arch, asdict(net.config), dataset_hash(data), balance_accel):
             raise UserError(f"{out} holds a run of another architecture, dataset or loss; use a new --out")
         net.load_state_dict(state["net"])
         opt.load_state_dict(state["opt"])
@@ -145,7 +148,7 @@ def train(data: Path, out: Path, arch: str = "tiny", epochs: int = 50, batch: in
                    file=sys.stderr, leave=False, dynamic_ncols=True)
         for i in bar:
             b = order[i:i + batch]
-            loss, _ = _losses(net, images[b], steer[b], accel[b], value[b], torch, weights)
+            loss, _ = _losses(net, images[b], speed[b], steer[b], accel[b], value[b], torch, weights)
             opt.zero_grad()
             loss.backward()
             opt.step()
@@ -154,7 +157,7 @@ def train(data: Path, out: Path, arch: str = "tiny", epochs: int = 50, batch: in
         net.eval()
         with torch.no_grad():
             v = torch.from_numpy(val_idx)
-            val_loss, (s, a, pv) = _losses(net, images[v], steer[v], accel[v], value[v], torch, weights)
+            val_loss, (s, a, pv) = _losses(net, images[v], speed[v], steer[v], accel[v], value[v], torch, weights)
         row = {"epoch": epoch, "train_loss": total / count, "val_loss": float(val_loss),
                "val_steer_acc": float((s.argmax(1) == steer[v]).float().mean()),
                "val_accel_acc": float((a.argmax(1) == accel[v]).float().mean()),
@@ -168,7 +171,7 @@ def train(data: Path, out: Path, arch: str = "tiny", epochs: int = 50, batch: in
         else:
             stale += 1
         tmp = out / "last.pt.tmp"
-        torch.save({"arch": arch, "dataset": info["dataset"]["hash"], "balance_accel": balance_accel,
+        torch.save({"arch": arch, "config": asdict(net.config), "dataset": info["dataset"]["hash"], "balance_accel": balance_accel,
                     "net": net.state_dict(), "opt": opt.state_dict(),
                     "sched": sched.state_dict(), "rng": rng.get_state(), "rows": rows, "best": best, "stale": stale,
                     "epoch": epoch}, tmp)

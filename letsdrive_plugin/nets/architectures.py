@@ -1,12 +1,18 @@
 """The networks' architectures, by name (:data:`ARCHS`), one module for planners and training.
 
 Every net maps the (B, 9, 32, 32) history images of :mod:`letsdrive_plugin.features.raster`
-to three heads: steering logits (B, 14), acceleration logits (B, 3) and the value (B,) in units
-of :data:`~.heads.VALUE_SCALE`.  The authors' RSS net (``authors-code-facts.md`` §3.2) runs a
+(and, for nets with ``speed_input``, the car's speed (B,) in m/s) to three heads: steering
+logits (B, 14), acceleration logits (B, 3) and the value (B,) in units of
+:data:`~.heads.VALUE_SCALE`.  The authors' RSS net (``authors-code-facts.md`` §3.2) runs a
 GPPN over the pedestrian/map and path channels (0-4), concatenates its 14 output maps with the
 four car channels (5-8), and feeds a residual trunk; each head is a 1x1 conv to 4 maps, ReLU,
 and a linear layer.  Sizes here are chosen for one CPU core inside a search; ``authors`` keeps
 their full size (GPPN l_h 50, k 5, f 7; width-32 trunk) for machines with a GPU.
+
+The speed input is the authors' later (TRO) "semantic" input, not the RSS paper's: at 1.25 m
+per pixel the images cannot show a car at <= 1.5 m/s move (a second of driving is about a
+pixel), so a net without it cannot tell a car that waits from one that drives on, and in the
+tree, where an Accelerate from a standstill moves the car 7 cm, its value cannot rank them.
 """
 from __future__ import annotations
 
@@ -15,7 +21,7 @@ from dataclasses import dataclass
 import torch
 from torch import nn
 
-from .heads import N_ACCEL, STEER_BINS
+from .heads import N_ACCEL, SPEED_SCALE, STEER_BINS
 
 IN_CHANNELS = 9
 GPPN_CHANNELS = 5  # pedestrians + map at t .. t-3, and the intended path
@@ -27,7 +33,8 @@ class NetConfig:
     """gppn_hidden: the GPPN's l_h (0: no GPPN, the trunk sees all nine channels).
     gppn_iterations: k.  gppn_kernel: f.  stem: "tiny" (5x5/2 then 3x3/2 convs to 8 x 8) or
     "resnet" (7x7/2 conv to 16 x 16, the authors').  width: the trunk's channels.  blocks:
-    residual blocks per trunk stage (each stage after the first halves the resolution)."""
+    residual blocks per trunk stage (each stage after the first halves the resolution).
+    speed_input: every head also sees the car's speed / SPEED_SCALE."""
 
     gppn_hidden: int = 0
     gppn_iterations: int = 3
@@ -35,6 +42,7 @@ class NetConfig:
     stem: str = "tiny"
     width: int = 32
     blocks: tuple[int, ...] = (1,)
+    speed_input: bool = False
 
     def __post_init__(self):
         if self.stem not in ("tiny", "resnet"):
@@ -44,10 +52,11 @@ class NetConfig:
 
 
 ARCHS = {
-    "tiny": NetConfig(),
-    "gppn-tiny": NetConfig(gppn_hidden=8, gppn_iterations=3, gppn_kernel=3),
-    "gppn-small": NetConfig(gppn_hidden=16, gppn_iterations=3, gppn_kernel=5),
-    "trunk": NetConfig(stem="resnet", blocks=(1, 1, 1, 2)),
+    "tiny": NetConfig(speed_input=True),
+    "tiny-images": NetConfig(),  # the RSS inputs alone (the checkpoints before the speed input)
+    "gppn-tiny": NetConfig(gppn_hidden=8, gppn_iterations=3, gppn_kernel=3, speed_input=True),
+    "gppn-small": NetConfig(gppn_hidden=16, gppn_iterations=3, gppn_kernel=5, speed_input=True),
+    "trunk": NetConfig(stem="resnet", blocks=(1, 1, 1, 2), speed_input=True),
     "authors": NetConfig(gppn_hidden=50, gppn_iterations=5, gppn_kernel=7, stem="resnet", blocks=(1, 1, 1, 2)),
 }
 
@@ -99,20 +108,23 @@ class BasicBlock(nn.Module):
 
 
 class Head(nn.Module):
-    """A 1x1 conv to 4 maps, ReLU, and a linear layer to ``out`` numbers."""
+    """A 1x1 conv to 4 maps, ReLU, and a linear layer (over those maps and ``extra`` more
+    numbers) to ``out`` numbers."""
 
-    def __init__(self, channels: int, cells: int, out: int):
+    def __init__(self, channels: int, cells: int, out: int, extra: int = 0):
         super().__init__()
         self.conv = nn.Conv2d(channels, 4, 1)
-        self.fc = nn.Linear(4 * cells, out)
+        self.fc = nn.Linear(4 * cells + extra, out)
 
-    def forward(self, x: torch.Tensor) -> torch.Tensor:
-        return self.fc(torch.relu(self.conv(x)).flatten(1))
+    def forward(self, x: torch.Tensor, extra: torch.Tensor | None = None) -> torch.Tensor:
+        features = torch.relu(self.conv(x)).flatten(1)
+        return self.fc(features if extra is None else torch.cat([features, extra], dim=1))
 
 
 class DriveNet(nn.Module):
-    """Policy and value net: images (B, 9, 32, 32) -> (steering logits (B, 14), acceleration
-    logits (B, 3), value (B,) in units of VALUE_SCALE)."""
+    """Policy and value net: images (B, 9, 32, 32) and, with ``speed_input``, the car's speed
+    (B,) m/s -> (steering logits (B, 14), acceleration logits (B, 3), value (B,) in units of
+    VALUE_SCALE)."""
 
     def __init__(self, config: NetConfig = NetConfig(), size: int = 32):
         super().__init__()
@@ -137,17 +149,21 @@ class DriveNet(nn.Module):
             side = (side + stride - 1) // stride
             stages += [BasicBlock(c.width, c.width, stride)] + [BasicBlock(c.width, c.width) for _ in range(n - 1)]
         self.trunk = nn.Sequential(*stages)
-        cells = side * side
-        self.steer = Head(c.width, cells, STEER_BINS)
-        self.accel = Head(c.width, cells, N_ACCEL)
-        self.value = Head(c.width, cells, 1)
+        cells, extra = side * side, int(c.speed_input)
+        self.steer = Head(c.width, cells, STEER_BINS, extra)
+        self.accel = Head(c.width, cells, N_ACCEL, extra)
+        self.value = Head(c.width, cells, 1, extra)
 
-    def forward(self, images: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    def forward(self, images: torch.Tensor, speed: torch.Tensor | None = None
+                ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        if self.config.speed_input and speed is None:
+            raise ValueError("this net takes the car's speed (B,) m/s beside the images")
+        extra = speed[:, None] / SPEED_SCALE if self.config.speed_input else None
         x = images
         if self.gppn is not None:
             x = torch.cat([self.gppn(images[:, :GPPN_CHANNELS]), images[:, GPPN_CHANNELS:]], dim=1)
         x = self.trunk(self.stem(x))
-        return self.steer(x), self.accel(x), self.value(x)[:, 0]
+        return self.steer(x, extra), self.accel(x, extra), self.value(x, extra)[:, 0]
 
 
 def make_net(arch: str) -> DriveNet:
@@ -183,7 +199,7 @@ def count_macs(net: DriveNet, size: int = 32) -> int:
     was_training = net.training
     net.eval()
     with torch.no_grad():
-        net(torch.zeros(1, IN_CHANNELS, size, size))
+        net(torch.zeros(1, IN_CHANNELS, size, size), torch.zeros(1))
     net.train(was_training)
     for h in hooks:
         h.remove()

@@ -23,15 +23,19 @@ from .runtime import FORMAT, CheckpointError, file_sha256, layout_record, read_m
 
 
 def export_onnx(net: DriveNet, size: int = HistoryLayout().size) -> bytes:
-    """The net as an ONNX model (any batch size): input ``images`` (n, C, S, S) float32,
-    outputs ``steer`` (n, 14) and ``accel`` (n, 3) logits and ``value`` (n,)."""
+    """The net as an ONNX model (any batch size): inputs ``images`` (n, C, S, S) float32 and,
+    with ``speed_input``, ``speed`` (n,) m/s; outputs ``steer`` (n, 14) and ``accel`` (n, 3)
+    logits and ``value`` (n,)."""
     buf = io.BytesIO()
     batch = {0: "n"}
+    inputs = {"images": torch.zeros(1, IN_CHANNELS, size, size)}
+    if net.config.speed_input:
+        inputs["speed"] = torch.zeros(1)
     with warnings.catch_warnings():  # the TorchScript exporter announces its retirement
         warnings.simplefilter("ignore")
-        torch.onnx.export(net.eval(), (torch.zeros(1, IN_CHANNELS, size, size),), buf, input_names=["images"],
+        torch.onnx.export(net.eval(), tuple(inputs.values()), buf, input_names=list(inputs),
                           output_names=["steer", "accel", "value"], dynamo=False,
-                          dynamic_axes={"images": batch, "steer": batch, "accel": batch, "value": batch})
+                          dynamic_axes={**{k: batch for k in inputs}, "steer": batch, "accel": batch, "value": batch})
     return buf.getvalue()
 
 

@@ -16,6 +16,7 @@ import numpy as np
 STEER_BINS = 14  # the authors' steering classes (5 degrees each)
 N_ACCEL = 3  # Maintain, Accelerate, Decelerate
 VALUE_SCALE = 10.0
+SPEED_SCALE = 1.5  # m/s, the car's top speed: a net's speed input is speed / SPEED_SCALE
 STEER_FLOOR = 0.1 / STEER_BINS
 
 

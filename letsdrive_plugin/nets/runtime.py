@@ -62,8 +62,9 @@ def read_manifest(folder: str | Path | None = None, layout: HistoryLayout = Hist
 
 
 class NetRunner:
-    """A checkpoint's nets as one callable: ``images`` (n, C, S, S) float32 in, (steering
-    logits (n, 14), acceleration logits (n, 3), value (n,) in units of ``VALUE_SCALE``) out."""
+    """A checkpoint's nets as one callable: ``images`` (n, C, S, S) float32 and the car's
+    ``speed`` (n,) m/s in (a net without the speed input ignores it), (steering logits (n, 14),
+    acceleration logits (n, 3), value (n,) in units of ``VALUE_SCALE``) out."""
 
     def __init__(self, model: bytes | str, where: str = "the net"):
         import onnxruntime as ort
@@ -77,9 +78,13 @@ class NetRunner:
             self.session = ort.InferenceSession(model, options, providers=["CPUExecutionProvider"])
         except Exception as exc:  # ONNX Runtime raises its own exception types for bad models
             raise CheckpointError(f"{where}: model.onnx is corrupt ({type(exc).__name__})") from None
+        self.takes_speed = any(i.name == "speed" for i in self.session.get_inputs())
 
-    def __call__(self, images: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        steer, accel, value = self.session.run(None, {"images": np.ascontiguousarray(images, np.float32)})
+    def __call__(self, images: np.ndarray, speed: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        feed = {"images": np.ascontiguousarray(images, np.float32)}
+        if self.takes_speed:
+            feed["speed"] = np.ascontiguousarray(speed, np.float32)
+        steer, accel, value = self.session.run(None, feed)
         return steer, accel, value
 
 

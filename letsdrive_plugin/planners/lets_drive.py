@@ -3,7 +3,8 @@ and LeTS-Drive-Imitation, the policy net alone.
 
 - ``lets-drive``: the joint planner's model and reward (45 actions); every expansion's new belief
   nodes are drawn as history images (each node's first scenario, its ancestors' states of that
-  scenario, then the real history before the search) and go through the nets in one batch; the
+  scenario, then the real history before the search) and go through the nets in one batch, with
+  the car's speed in each node for nets that take it; the
   policy is the PUCT prior (c = 2, the RSS code's form with scenario-weighted counts) and the
   value (x 10) each new node's lower bound and default value, with the prior's best action as
   its default move (eq. 6); the root action is the best lower bound plus the RSS code's visit
@@ -28,7 +29,7 @@ import numpy as np
 
 from ..despot.tree import BLOCK, PARENT, Q_PARENT, START
 from ..driving.actions import ACC, CUR, DEC, acceleration
-from ..driving.layout import CAR_PATH_INDEX, state_history
+from ..driving.layout import CAR_PATH_INDEX, CAR_V, state_history
 from ..features.raster import History, HistoryLayout, HistoryRaster
 from ..nets.heads import STEER_BINS, VALUE_SCALE, joint_prior
 from ..nets.runtime import NetRunner, load_runner
@@ -56,9 +57,10 @@ class NetGuidance:
         self.cars, self.peds, self.path = cars, peds, np.ascontiguousarray(path[:, :2])
         self.raster_s = self.nets_s = 0.0
 
-    def images(self, nodes) -> np.ndarray:
-        """(n, 9, 32, 32) history images of the nodes: each node's first scenario, at the node
-        and its ancestors (the nodes of one call mostly share them), then the real history."""
+    def images(self, nodes) -> tuple[np.ndarray, np.ndarray]:
+        """(n, 9, 32, 32) history images of the nodes and the car's speed (n,) m/s in them: each
+        node's first scenario, at the node and its ancestors (the nodes of one call mostly
+        share them), then the real history."""
         tree, frames = nodes[0].tree, self.raster.layout.frames
         bi, qi = tree.bi, tree.qi
         index = np.array([b.index for b in nodes])
@@ -91,16 +93,16 @@ class NetGuidance:
             cars[mine, k:] = self.cars[older]
             peds[mine, k:, :self.peds.shape[1]] = self.peds[older]
         starts = rows[:, 0, CAR_PATH_INDEX].astype(np.int64)
-        return self.raster.images(cars, peds, self.path, starts)
+        return self.raster.images(cars, peds, self.path, starts), rows[:, 0, CAR_V]
 
     def _outputs(self, nodes) -> tuple[np.ndarray, np.ndarray]:
         # The solver asks for the value, then the prior, of the same new nodes: one pass serves both.
         key = (nodes[0].tree, nodes[0].index, len(nodes))
         if self._last is None or self._last[0][0] is not key[0] or self._last[0][1:] != key[1:]:
             t0 = time.perf_counter()
-            images = self.images(nodes)
+            images, speed = self.images(nodes)
             t1 = time.perf_counter()
-            steer, accel, value = self.net(images)
+            steer, accel, value = self.net(images, speed)
             self.raster_s += t1 - t0
             self.nets_s += time.perf_counter() - t1
             self._last = (key, joint_prior(steer, accel), value.astype(float) * VALUE_SCALE)
@@ -169,7 +171,7 @@ class LetsDriveImitation(Planner):
         self.history.push(obs.car, obs.ped_pos)
         self.intended.update(obs.car)
         image = self.raster.image(*self.history.arrays(), self.intended.remaining())
-        steer, accel, _ = self.net(image[None])
+        steer, accel, _ = self.net(image[None], np.array([obs.car[3]]))
         veh = self.task.vehicle
         k = int(steer.argmax())
         angle = ((k + 0.5) / STEER_BINS * 2.0 - 1.0) * veh.max_steer
