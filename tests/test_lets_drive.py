@@ -232,3 +232,26 @@ def test_imitation_drives_with_the_policy_net(checkpoint):
                        make_planner("lets-drive-imitation", checkpoint=str(out)))
     assert result.decisions >= 10 and result.time == pytest.approx(4.0) or result.outcome != "timeout"
     assert math.isfinite(result.path_length)
+
+
+def test_augmentation_turns_images_by_the_squares_symmetries_and_mirrors_the_steering():
+    from training.train import symmetric
+
+    images = torch.rand(64, 9, 32, 32)
+    steer = torch.randint(0, 14, (64,))
+    out, classes = symmetric(images, steer, torch.Generator().manual_seed(0), torch)
+    seen = set()
+    for x, y, s, c in zip(images, out, steer, classes):
+        turns = [g for g in range(8) if torch.equal(
+            torch.flip(torch.rot90(x, g % 4, dims=(1, 2)), dims=(2,)) if g >= 4 else torch.rot90(x, g, dims=(1, 2)), y)]
+        assert len(turns) == 1
+        seen.add(turns[0])
+        assert int(c) == (13 - int(s) if turns[0] >= 4 else int(s))
+    assert seen == set(range(8))
+
+
+def test_training_with_augmentation_is_recorded_and_not_mixed_on_resume(tmp_path):
+    train(DATA, tmp_path, "tiny", epochs=1, progress=False, augment=True)
+    assert json.loads((tmp_path / "manifest.json").read_text())["training"]["augment"] is True
+    with pytest.raises(UserError, match="another architecture, dataset or loss"):
+        train(DATA, tmp_path, "tiny", epochs=2, progress=False)

@@ -10,6 +10,10 @@ validation split is by drive, never by sample.  Only collision-free drives, as t
 unless ``collision_free=False``.  ``balance_accel`` weights the acceleration classes by the
 inverse of their frequency in the training split (the expert maintains speed in about 60 % of
 its decisions and decelerates in under 20 %: unweighted, the argmax policy never brakes).
+``augment`` turns each training sample by one of the square's eight symmetries (rotations by
+90 degrees, each mirrored or not), drawn per sample: the window is the map square centred on
+the map, so a turned image is exactly the sample of the turned map, with the same speed,
+acceleration and value and, when mirrored, the opposite steering.
 
 An output folder holds the best epoch's checkpoint (``model.pt`` + ``manifest.json``,
 :mod:`letsdrive_plugin.nets.checkpoint`), ``metrics.csv`` (one row per epoch), ``curves.png``
@@ -30,6 +34,7 @@ from pathlib import Path
 
 import numpy as np
 
+from letsdrive_plugin.nets.heads import STEER_BINS
 from sumo_scenarios import UserError
 
 from .dataset import load_manifest, load_samples
@@ -55,6 +60,23 @@ def split_by_drive(maps: np.ndarray, seeds: np.ndarray, val_fraction: float, see
     val = {drives[i] for i in order[:n_val]}
     is_val = np.array([d in val for d in zip(maps.tolist(), seeds.tolist())])
     return np.flatnonzero(~is_val), np.flatnonzero(is_val)
+
+
+def symmetric(images, steer, rng, torch):
+    """The batch (B, C, S, S) with each image turned by one of the square's eight symmetries
+    (k quarter turns counter-clockwise, then a left-right mirror or not), and its steering
+    classes (B,), mirrored where the image is."""
+    pick = torch.randint(0, 8, (len(images),), generator=rng)
+    out, classes = images.clone(), steer.clone()
+    for g in range(1, 8):
+        rows = pick == g
+        if rows.any():
+            x = torch.rot90(images[rows], g % 4, dims=(2, 3))
+            if g >= 4:
+                x = torch.flip(x, dims=(3,))
+                classes[rows] = STEER_BINS - 1 - steer[rows]
+            out[rows] = x
+    return out, classes
 
 
 def _losses(net, images, speed, steer, accel, value, torch, accel_weights=None):
@@ -87,7 +109,7 @@ def plot_curves(rows: list[dict], path: Path) -> None:
 
 def train(data: Path, out: Path, arch: str = "tiny", epochs: int = 50, batch: int = 128, lr: float = 1e-3,
           seed: int = 0, val_fraction: float = 0.1, patience: int = 5, collision_free: bool = True,
-          threads: int = 1, progress: bool = True, balance_accel: bool = False) -> dict:
+          threads: int = 1, progress: bool = True, balance_accel: bool = False, augment: bool = False) -> dict:
     """Train (or resume) a net; returns the best epoch's metrics."""
     import torch
     from tqdm import tqdm
@@ -124,8 +146,8 @@ def train(data: Path, out: Path, arch: str = "tiny", epochs: int = 50, batch: in
     rng = torch.Generator().manual_seed(seed)
     if state_file.exists():
         state = torch.load(state_file, weights_only=False)
-        if (state["arch"], state.get("config"), state["dataset"], state.get("balance_accel", False)) != (
-                arch, asdict(net.config), dataset_hash(data), balance_accel):
+        if (state["arch"], state.get("config"), state["dataset"], state.get("balance_accel", False),
+                state.get("augment", False)) != (arch, asdict(net.config), dataset_hash(data), balance_accel, augment):
             raise UserError(f"{out} holds a run of another architecture, dataset or loss; use a new --out")
         net.load_state_dict(state["net"])
         opt.load_state_dict(state["opt"])
@@ -136,7 +158,8 @@ def train(data: Path, out: Path, arch: str = "tiny", epochs: int = 50, batch: in
                         "train_samples": len(train_idx), "val_samples": len(val_idx),
                         "collision_free": collision_free},
             "training": {"arch": arch, "batch": batch, "lr": lr, "seed": seed, "val_fraction": val_fraction,
-                         "epochs": epochs, "patience": patience, "balance_accel": balance_accel}}
+                         "epochs": epochs, "patience": patience, "balance_accel": balance_accel,
+                         "augment": augment}}
     for epoch in range(start, epochs + 1):
         if stale >= patience:
             break
@@ -148,7 +171,8 @@ def train(data: Path, out: Path, arch: str = "tiny", epochs: int = 50, batch: in
                    file=sys.stderr, leave=False, dynamic_ncols=True)
         for i in bar:
             b = order[i:i + batch]
-            loss, _ = _losses(net, images[b], speed[b], steer[b], accel[b], value[b], torch, weights)
+            x, classes = symmetric(images[b], steer[b], rng, torch) if augment else (images[b], steer[b])
+            loss, _ = _losses(net, x, speed[b], classes, accel[b], value[b], torch, weights)
             opt.zero_grad()
             loss.backward()
             opt.step()
@@ -172,7 +196,7 @@ def train(data: Path, out: Path, arch: str = "tiny", epochs: int = 50, batch: in
             stale += 1
         tmp = out / "last.pt.tmp"
         torch.save({"arch": arch, "config": asdict(net.config), "dataset": info["dataset"]["hash"], "balance_accel": balance_accel,
-                    "net": net.state_dict(), "opt": opt.state_dict(),
+                    "augment": augment, "net": net.state_dict(), "opt": opt.state_dict(),
                     "sched": sched.state_dict(), "rng": rng.get_state(), "rows": rows, "best": best, "stale": stale,
                     "epoch": epoch}, tmp)
         os.replace(tmp, state_file)
@@ -202,6 +226,8 @@ def main_args(p) -> None:
     p.add_argument("--all-drives", action="store_true", help="train on drives with collisions too")
     p.add_argument("--balance-accel", action="store_true",
                    help="weight the acceleration classes by their inverse frequency (the argmax policy then brakes)")
+    p.add_argument("--augment", action="store_true",
+                   help="turn each training sample by one of the map square's eight symmetries (mirrors flip the steering)")
     p.add_argument("--workers", type=int, default=1, help="torch threads (default 1)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar and no per-epoch line on stderr")
 
@@ -213,6 +239,7 @@ def run(args) -> int:
         raise UserError(f"--arch {args.arch!r}: choose from {', '.join(ARCHS)}")
     result = train(Path(args.data), Path(args.out), args.arch, args.epochs, args.batch, args.lr, args.seed,
                    patience=args.patience, collision_free=not args.all_drives, threads=args.workers,
-                   progress=not args.no_progress, balance_accel=args.balance_accel)
+                   progress=not args.no_progress, balance_accel=args.balance_accel,
+                   augment=args.augment)
     print(json.dumps(result))
     return 0
