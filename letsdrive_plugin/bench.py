@@ -335,11 +335,12 @@ def bench_nets(arch: str, batch: int = 20, repeats: int = 30) -> dict:
 
     from .nets.architectures import IN_CHANNELS, count_macs, make_net
     from .nets.checkpoint import export_onnx
+    from .nets.heads import SPEED_SCALE
     from .nets.runtime import NetRunner
 
     torch.set_num_threads(1)  # a planner process serves its nets on its own core
     net = make_net(arch).eval()
-    images, speed = torch.rand(batch, IN_CHANNELS, 32, 32), torch.rand(batch) * 1.5
+    images, speed = torch.rand(batch, IN_CHANNELS, 32, 32), torch.rand(batch) * SPEED_SCALE
     runner = NetRunner(export_onnx(net))  # what the planners run: ONNX Runtime on one thread
 
     def median_ms(call) -> float:

@@ -141,14 +141,14 @@ def test_a_batch_of_node_images_is_each_node_drawn_alone(checkpoint):
     for t in range(3):
         planner.act(_obs(t / 3))
     from letsdrive_plugin.despot.tree import BeliefNode
-    from letsdrive_plugin.driving.layout import CAR_PATH_INDEX, state_history
+    from letsdrive_plugin.driving.layout import CAR_PATH_INDEX, CAR_V, state_history
 
     tree, nets = planner.solver.tree, planner.nets
     deep = [i for i in range(tree.n_beliefs) if tree.bi[i, 0] >= 2 and tree.bf[i, 0] > -np.inf][:6]
     nodes = [BeliefNode(tree, 0)] + [BeliefNode(tree, i) for i in deep]
     assert len(nodes) > 3
     batch, speeds = nets.images(nodes)
-    assert np.array_equal(speeds, [node.states[0, 3] for node in nodes])  # CAR_V of each node's first scenario
+    assert np.array_equal(speeds, [node.states[0, CAR_V] for node in nodes])  # each node's first scenario's speed
     for node, image in zip(nodes, batch):
         s, rows, b = node.scenarios[0], [], node
         while b is not None and len(rows) < 4:
