@@ -15,6 +15,11 @@ from .metrics import Stat, mean, rate
 from .paper import TABLE_I, TABLE_II
 
 LETS_DRIVE, EXPERT, IMITATION, JOINT = "lets-drive", "decoupled-pomdp", "lets-drive-imitation", "joint-pomdp"
+# The planners LeTS-Drive should beat on the same drives, as the claims name them: the paper's
+# two baselines, then the ablations (each net alone guiding the same search).
+RIVALS = ((IMITATION, "LeTS-Drive-Imitation"), (JOINT, "the unguided Joint-Action-POMDP"),
+          ("lets-drive-prior", "its prior-only ablation (no value net)"),
+          ("lets-drive-value", "its value-only ablation (no prior)"))
 MAX_COLLISION, MIN_SUCCESS, MAX_TIME_RATIO = 0.01, 0.98, 0.8
 
 
@@ -92,7 +97,7 @@ def check_claims(rows: list[dict], map_set: str) -> list[Claim]:
                             _verdict(da.mean < db.mean)))
     else:
         claims += [Claim(t, "-", "-", "not run") for t in texts]
-    for other, name in ((IMITATION, "LeTS-Drive-Imitation"), (JOINT, "the unguided Joint-Action-POMDP")):
+    for other, name in RIVALS:
         base = _by_drive(rows, other)
         shared = sorted(ld.keys() & base.keys())
         text = f"LeTS-Drive is safer and arrives as often as {name} (collision; success)"

@@ -58,6 +58,11 @@ def test_the_paper_claims_compare_planners_on_the_drives_they_share():
     assert ratio.verdict == "holds" and ratio.ours.startswith("0.75") and ratio.paper == "0.69"
     assert claims["LeTS-Drive collision rate <= 0.01"].verdict == "holds"
     assert claims["LeTS-Drive is safer and arrives as often as LeTS-Drive-Imitation"].verdict == "not run"
+    rows += [drive("lets-drive-prior", 0, collision=True), drive("lets-drive-value", 1)]
+    claims = {c.text.split(" (")[0]: c for c in check_claims(rows, "train")}
+    prior = claims["LeTS-Drive is safer and arrives as often as its prior-only ablation"]
+    assert (prior.verdict, prior.paper) == ("holds", "-") and "0.000 ± 0.000 vs 1.000 ± 0.000 (n = 1)" in prior.ours
+    assert claims["LeTS-Drive is safer and arrives as often as its value-only ablation"].verdict == "holds"
     rows.append(drive("lets-drive", 5, collision=True))
     assert {c.text: c.verdict for c in check_claims(rows, "train")}["LeTS-Drive collision rate <= 0.01"] == "fails"
 
