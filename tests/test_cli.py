@@ -31,6 +31,8 @@ def one_error_line(proc):
     (["fly"], "unknown command"),
     (["drive", "--render", "no/such/folder/x.gif"], "does not exist"),
     (["drive", "--planner", "nh-porca", "--checkpoint", "x"], "--checkpoint applies"),
+    (["drive", "--planner", "nh-porca", "--motion", "goal"], "--motion apply"),
+    (["evaluate", "--planners", "nh-porca", "--motion", "goal", "--out", "x"], "--motion applies"),
     (["train", "--data", "no-such-dataset", "--out", "x"], "not an expert dataset"),
 ])
 def test_bad_input_gives_one_error_line(cli, args, needle):

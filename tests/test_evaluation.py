@@ -244,6 +244,16 @@ def test_search_option_sets_the_search_planners_bounds():
     assert not make_planner("joint-pomdp", **search_modes("eager", ["joint-pomdp"])["joint-pomdp"]).config.search.lazy
 
 
+def test_motion_option_sets_the_pedestrians_motion_in_the_tree():
+    from letsdrive_plugin.planners import make_planner, planner_options
+    from letsdrive_plugin.runs.options import in_tree_motions
+
+    assert in_tree_motions("goal", ["nh-porca", "joint-pomdp"]) == {"joint-pomdp": {"motion_model": "goal"}}
+    assert in_tree_motions(None, ["joint-pomdp"]) == {}
+    assert make_planner("joint-pomdp").config.motion_model == "porca"
+    assert make_planner("joint-pomdp", **planner_options("joint-pomdp", motion="goal")).config.motion_model == "goal"
+
+
 def test_value_depth_option_reaches_only_the_planners_with_a_value_net():
     from letsdrive_plugin.runs.options import value_depths
     from sumo_scenarios import UserError

@@ -40,13 +40,14 @@ def make_planner(name: str, **config) -> Planner:
 
 
 def planner_options(name: str, trials: int | None = None, time: float | None = None,
-                    checkpoint: str | None = None, value_depth: int | None = None) -> dict:
+                    checkpoint: str | None = None, value_depth: int | None = None, motion: str | None = None) -> dict:
     """The options of planner ``name`` for a trial budget, a CPU-time budget (s per decision),
-    a networks' checkpoint and the value net's shallowest depth, refusing those the planner
-    does not take."""
-    options = {k: v for k, v in (("trials", trials), ("time", time)) if v is not None}
+    the pedestrians' motion inside the tree, a networks' checkpoint and the value net's
+    shallowest depth, refusing those the planner does not take."""
+    options = {k: v for k, v in (("trials", trials), ("time", time), ("motion_model", motion)) if v is not None}
     if options and name not in SEARCH_PLANNERS:
-        raise UserError(f"--trials/--budget apply to the search planners ({', '.join(SEARCH_PLANNERS)}), not {name}")
+        raise UserError(f"--trials/--budget/--motion apply to the search planners ({', '.join(SEARCH_PLANNERS)}), "
+                        f"not {name}")
     if checkpoint is not None:
         if name not in NET_PLANNERS:
             raise UserError(f"--checkpoint applies to the planners with networks ({', '.join(NET_PLANNERS)}), not {name}")

@@ -6,6 +6,7 @@ import argparse
 
 from sumo_scenarios import UserError, load_scenario, resolve_maps
 
+from ..driving.params import MOTION_MODELS
 from ..planners import NET_PLANNERS, PLANNERS, SEARCH_PLANNERS, VALUE_PLANNERS
 from .jobs import EpisodeJob, make_jobs
 
@@ -24,6 +25,9 @@ def add_batch_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--search", default=None, choices=("lazy", "eager"),
                    help="search planners' bounds: lazy (a node bounded when a trial first takes its action) "
                         "or eager (every new node at expansion); default: each planner's own")
+    p.add_argument("--motion", default=None, choices=MOTION_MODELS,
+                   help="search planners: how pedestrians move inside the tree, PORCA or goal-directed walkers "
+                        "(default: porca)")
     p.add_argument("--checkpoint", default=None, metavar="DIR",
                    help="the networks' checkpoint for the LeTS-Drive planners (default: the shipped one)")
     p.add_argument("--value-depth", type=int, default=None, metavar="D",
@@ -95,6 +99,13 @@ def search_modes(mode: str | None, planners: list[str]) -> dict[str, dict]:
     return {p: {"lazy": mode == "lazy"} for p in _taking("--search", "the search planners", SEARCH_PLANNERS, planners)}
 
 
+def in_tree_motions(motion: str | None, planners: list[str]) -> dict[str, dict]:
+    """``--motion porca|goal`` as {planner: {"motion_model": motion}} for the search planners."""
+    if motion is None:
+        return {}
+    return {p: {"motion_model": motion} for p in _taking("--motion", "the search planners", SEARCH_PLANNERS, planners)}
+
+
 def value_depths(depth: int | None, planners: list[str]) -> dict[str, dict]:
     """``--value-depth D`` as {planner: {"value_depth": D}} for the planners with a value net."""
     if depth is None:
@@ -106,13 +117,14 @@ def value_depths(depth: int | None, planners: list[str]) -> dict[str, dict]:
 
 
 def planner_configs(args: argparse.Namespace, planners: list[str]) -> dict[str, dict]:
-    """Check the planner names and turn ``--trials`` and ``--checkpoint`` into each planner's
-    configuration overrides."""
+    """Check the planner names and turn ``--trials``, ``--search``, ``--motion``, ``--value-depth``
+    and ``--checkpoint`` into each planner's configuration overrides."""
     for name in planners:
         if name not in PLANNERS:
             raise UserError(f"unknown planner {name!r}; known planners: {', '.join(PLANNERS)}")
     configs = trial_budgets(args.trials, planners)
-    for name, extra in (*search_modes(args.search, planners).items(), *value_depths(args.value_depth, planners).items()):
+    for name, extra in (*search_modes(args.search, planners).items(), *in_tree_motions(args.motion, planners).items(),
+                        *value_depths(args.value_depth, planners).items()):
         configs[name] = {**configs.get(name, {}), **extra}
     for name, extra in checkpoint_configs(args.checkpoint, planners).items():
         configs[name] = {**configs.get(name, {}), **extra}

@@ -9,6 +9,7 @@ from dataclasses import replace
 from sumo_scenarios import UserError
 from sumo_scenarios.errors import ArgumentParser, check_writable
 
+from ..driving.params import MOTION_MODELS
 from ..planners import PLANNERS
 
 
@@ -24,6 +25,8 @@ def drive_parser() -> ArgumentParser:
     p.add_argument("--stop-on-collision", action="store_true", help="end the drive at the first collision")
     p.add_argument("--trials", type=int, default=None, help="search planners: trials per decision (reproducible)")
     p.add_argument("--budget", type=float, default=None, help="search planners: CPU seconds per decision")
+    p.add_argument("--motion", default=None, choices=MOTION_MODELS,
+                   help="search planners: how pedestrians move inside the tree (default: porca)")
     p.add_argument("--checkpoint", default=None, metavar="DIR",
                    help="LeTS-Drive planners: the networks' checkpoint (default: the shipped one)")
     p.add_argument("--value-depth", type=int, default=None, metavar="D",
@@ -87,7 +90,7 @@ def main(argv: list[str]) -> int:
     config = replace(config, sumo_args=tuple(sumo_args))
     from ..planners import make_planner, planner_options
 
-    budget = planner_options(args.planner, args.trials, args.budget, args.checkpoint, args.value_depth)
+    budget = planner_options(args.planner, args.trials, args.budget, args.checkpoint, args.value_depth, args.motion)
     planner = make_planner(args.planner, **budget)
     bar, on_step = _progress(config.max_time, not args.no_progress and sys.stderr.isatty())
     try:
