@@ -16,6 +16,7 @@ COMMANDS = {
     "report": ("evaluation.cli:report_main", "one markdown report comparing evaluation folders and the paper"),
     "collect": ("training.cli", "collect expert demonstrations for the networks (resumable)"),
     "train": ("training.cli:train_main", "train the policy and value networks on a dataset (resumable)"),
+    "score": ("training.score", "score a checkpoint on a dataset's held-out drives (per speed band)"),
     "bench": ("letsdrive_plugin.bench", "benchmarks: porca, drive, planner, hybrid-astar, despot, raster, env, nets, memory"),
 }
 

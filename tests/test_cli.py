@@ -34,6 +34,8 @@ def one_error_line(proc):
     (["drive", "--planner", "nh-porca", "--motion", "goal"], "--motion apply"),
     (["evaluate", "--planners", "nh-porca", "--motion", "goal", "--out", "x"], "--motion applies"),
     (["train", "--data", "no-such-dataset", "--out", "x"], "not an expert dataset"),
+    (["score", "--data", "no-such-dataset"], "not an expert dataset"),
+    (["score", "--data", "tests/data/expert-sample", "--checkpoint", "no-such-ckpt"], "no-such-ckpt"),
 ])
 def test_bad_input_gives_one_error_line(cli, args, needle):
     assert needle in one_error_line(cli(*args))

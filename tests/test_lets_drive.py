@@ -43,6 +43,23 @@ def test_training_lowers_the_loss_and_resumes(checkpoint, tmp_path):
     assert again["epochs_run"] == 3 and again["best"]["val_loss"] == pytest.approx(result["best"]["val_loss"], abs=1e-6)
 
 
+def test_score_rebuilds_the_validation_split_and_splits_it_by_speed(checkpoint):
+    """On its own dataset a checkpoint is scored on its validation drives (training's own
+    numbers come back); on another it is scored on every drive; the collision drive apart."""
+    from training.score import score
+
+    out, result = checkpoint
+    own = score(DATA, str(out))
+    assert own["held_out"] == "validation drives" and own["all"]["samples"] == result["dataset"]["val_samples"]
+    assert own["all"]["steer_top1"] == pytest.approx(result["best"]["val_steer_acc"], abs=1e-6)
+    assert own["all"]["value_mae"] == pytest.approx(result["best"]["val_value_mae"], rel=1e-4)
+    assert own["collision_drives"]["samples"] == 20 and own["collision_drives"]["value_label_mean"] < -100
+    shipped = score(DATA)
+    assert shipped["held_out"] == "every drive (another dataset)"
+    assert shipped["all"]["samples"] == result["dataset"]["samples"]
+    assert sum(b["samples"] for b in shipped["speed_bands_m_s"].values()) == shipped["all"]["samples"]
+
+
 def test_balanced_acceleration_loss_is_recorded_and_not_mixed_on_resume(tmp_path):
     result = train(DATA, tmp_path, "tiny", epochs=1, progress=False, balance_accel=True)
     assert json.loads((tmp_path / "manifest.json").read_text())["training"]["balance_accel"] is True

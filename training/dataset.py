@@ -25,7 +25,8 @@ def load_manifest(root: Path) -> dict:
 
 def load_samples(root: Path, collision_free: bool = False) -> dict[str, np.ndarray]:
     """Every sample of the drives indexed in ``root/episodes.jsonl`` (optionally only
-    collision-free drives), concatenated in index order, with ``map`` and ``seed`` per sample;
+    collision-free drives), concatenated in index order, with ``map``, ``seed`` and
+    ``collision`` (its drive had one) per sample;
     ``path_offsets`` index the concatenated ``path``."""
     root = Path(root)
     load_manifest(root)
@@ -45,6 +46,7 @@ def load_samples(root: Path, collision_free: bool = False) -> dict[str, np.ndarr
             parts.setdefault(k, []).append(v)
         parts.setdefault("map", []).append(np.full(n, row["map"]))
         parts.setdefault("seed", []).append(np.full(n, row["seed"], np.int64))
+        parts.setdefault("collision", []).append(np.full(n, bool(row["collision"])))
     if not parts:
         raise UserError(f"{root} holds no finished drives")
     out = {k: np.concatenate(v) for k, v in parts.items()}
