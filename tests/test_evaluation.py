@@ -254,6 +254,20 @@ def test_motion_option_sets_the_pedestrians_motion_in_the_tree():
     assert make_planner("joint-pomdp", **planner_options("joint-pomdp", motion="goal")).config.motion_model == "goal"
 
 
+def test_set_option_reaches_every_planner_of_the_run_and_its_rows():
+    from letsdrive_plugin.planners import make_planner
+    from letsdrive_plugin.runs.jobs import make_jobs
+    from letsdrive_plugin.runs.options import planner_settings
+    from sumo_scenarios import resolve_maps
+
+    configs = planner_settings("puct=0.5,depth=12,lazy=false", ["joint-pomdp", "decoupled-pomdp"])
+    assert configs["joint-pomdp"] == configs["decoupled-pomdp"] == {"puct": 0.5, "depth": 12, "lazy": False}
+    search = make_planner("joint-pomdp", **configs["joint-pomdp"]).config.search
+    assert (search.puct, search.depth, search.lazy) == (0.5, 12, False)
+    job, = make_jobs(resolve_maps("cross-10"), ["joint-pomdp"], 1, 0, configs)
+    assert job.settings.endswith(",depth=12,lazy=0,puct=0.5")  # a row of its own, not the default's
+
+
 def test_value_depth_option_reaches_only_the_planners_with_a_value_net():
     from letsdrive_plugin.runs.options import value_depths
     from sumo_scenarios import UserError

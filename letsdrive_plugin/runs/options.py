@@ -28,6 +28,9 @@ def add_batch_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--motion", default=None, choices=MOTION_MODELS,
                    help="search planners: how pedestrians move inside the tree, PORCA or goal-directed walkers "
                         "(default: porca)")
+    p.add_argument("--set", default=None, metavar="NAME=VALUE,...", dest="settings",
+                   help="any field of the planners' configurations, e.g. puct=1 or scenarios=30,depth=12 "
+                        "(every planner of the run must take it)")
     p.add_argument("--checkpoint", default=None, metavar="DIR",
                    help="the networks' checkpoint for the LeTS-Drive planners (default: the shipped one)")
     p.add_argument("--value-depth", type=int, default=None, metavar="D",
@@ -116,17 +119,54 @@ def value_depths(depth: int | None, planners: list[str]) -> dict[str, dict]:
     return {p: {"value_depth": depth} for p in valued}
 
 
+def parse_settings(spec: str) -> dict[str, int | float | bool | str]:
+    """``NAME=VALUE,...`` (``--set``) as a dict of numbers, true/false, or text."""
+    settings = {}
+    for part in spec.split(","):
+        name, eq, text = (x.strip() for x in part.partition("="))
+        if not (name and eq and text):
+            raise UserError(f"--set {spec!r}: use NAME=VALUE,NAME=VALUE")
+        settings[name] = _parse_value(text)
+    return settings
+
+
+def planner_settings(spec: str | None, planners: list[str]) -> dict[str, dict]:
+    """``--set`` as the same overrides for every planner of ``planners``, each planner built
+    once here so that a field it does not take is one error line before any drive."""
+    if spec is None:
+        return {}
+    settings = parse_settings(spec)
+    from ..planners import make_planner
+
+    for name in planners:
+        make_planner(name, **settings)
+    return {name: dict(settings) for name in planners}
+
+
+def _parse_value(text: str) -> int | float | bool | str:
+    for kind in (int, float):
+        try:
+            return kind(text)
+        except ValueError:
+            pass
+    return {"true": True, "false": False}.get(text.lower(), text)
+
+
 def planner_configs(args: argparse.Namespace, planners: list[str]) -> dict[str, dict]:
-    """Check the planner names and turn ``--trials``, ``--search``, ``--motion``, ``--value-depth``
-    and ``--checkpoint`` into each planner's configuration overrides."""
+    """Check the planner names and turn ``--trials``, ``--search``, ``--motion``, ``--value-depth``,
+    ``--checkpoint`` and ``--set`` into each planner's configuration overrides."""
     for name in planners:
         if name not in PLANNERS:
             raise UserError(f"unknown planner {name!r}; known planners: {', '.join(PLANNERS)}")
     configs = trial_budgets(args.trials, planners)
     for name, extra in (*search_modes(args.search, planners).items(), *in_tree_motions(args.motion, planners).items(),
-                        *value_depths(args.value_depth, planners).items()):
+                        *value_depths(args.value_depth, planners).items(),
+                        *checkpoint_configs(args.checkpoint, planners).items()):
         configs[name] = {**configs.get(name, {}), **extra}
-    for name, extra in checkpoint_configs(args.checkpoint, planners).items():
+    for name, extra in planner_settings(args.settings, planners).items():
+        if configs.get(name, {}).keys() & extra.keys():
+            raise UserError(f"--set {', '.join(sorted(configs[name].keys() & extra.keys()))}: "
+                            "another option of this command sets it")
         configs[name] = {**configs.get(name, {}), **extra}
     return configs
 

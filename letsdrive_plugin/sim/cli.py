@@ -27,6 +27,8 @@ def drive_parser() -> ArgumentParser:
     p.add_argument("--budget", type=float, default=None, help="search planners: CPU seconds per decision")
     p.add_argument("--motion", default=None, choices=MOTION_MODELS,
                    help="search planners: how pedestrians move inside the tree (default: porca)")
+    p.add_argument("--set", default=None, metavar="NAME=VALUE,...", dest="settings",
+                   help="any field of the planner's configuration, e.g. puct=1 or scenarios=30,depth=12")
     p.add_argument("--checkpoint", default=None, metavar="DIR",
                    help="LeTS-Drive planners: the networks' checkpoint (default: the shipped one)")
     p.add_argument("--value-depth", type=int, default=None, metavar="D",
@@ -91,6 +93,13 @@ def main(argv: list[str]) -> int:
     from ..planners import make_planner, planner_options
 
     budget = planner_options(args.planner, args.trials, args.budget, args.checkpoint, args.value_depth, args.motion)
+    if args.settings is not None:
+        from ..runs.options import parse_settings
+
+        settings = parse_settings(args.settings)
+        if budget.keys() & settings.keys():
+            raise UserError(f"--set {', '.join(sorted(budget.keys() & settings.keys()))}: another option sets it")
+        budget.update(settings)
     planner = make_planner(args.planner, **budget)
     bar, on_step = _progress(config.max_time, not args.no_progress and sys.stderr.isatty())
     try:
