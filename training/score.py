@@ -5,8 +5,8 @@ come from.  The held-out drives are the checkpoint's own validation split when i
 on this dataset (same hash: the split is rebuilt from the seed and fraction in its manifest),
 else every drive.  Scores are given per band of the car's speed at the decision (a net that
 cannot tell the car's heading or motion from its images would lose steering at a standstill),
-with steering within one 5-degree bin beside the exact class (the bins are finer than the
-expert's own jitter), and, apart, the value on the drives with a collision, which training
+with steering within one 5-degree bin beside the exact class (a neighbouring bin steers 5
+degrees off), and, apart, the value on the drives with a collision, which training
 leaves out of the value labels as the authors did: a search that bounds its new nodes with a
 value net learned from safe drives alone is told nothing of a crash beyond its leaves.
 """
@@ -60,14 +60,15 @@ def predict(net, samples: dict[str, np.ndarray], idx: np.ndarray) -> tuple[np.nd
 
 
 def _scores(samples, idx, steer, accel, value) -> dict:
-    true_steer = samples["steer_bin"][idx].astype(int)
-    return {"samples": int(len(idx)),
-            "steer_top1": float(np.mean(steer == true_steer)) if len(idx) else None,
-            "steer_within_one_bin": float(np.mean(np.abs(steer - true_steer) <= 1)) if len(idx) else None,
-            "accel_top1": float(np.mean(accel == samples["acc_id"][idx])) if len(idx) else None,
-            "value_mae": float(np.mean(np.abs(value - samples["value"][idx]))) if len(idx) else None,
-            "value_label_mean": float(np.mean(samples["value"][idx])) if len(idx) else None,
-            "value_predicted_mean": float(np.mean(value)) if len(idx) else None}
+    if not len(idx):
+        return {"samples": 0, **dict.fromkeys(("steer_top1", "steer_within_one_bin", "accel_top1", "value_mae",
+                                               "value_label_mean", "value_predicted_mean"))}
+    true_steer, label = samples["steer_bin"][idx].astype(int), samples["value"][idx]
+    return {"samples": int(len(idx)), "steer_top1": float(np.mean(steer == true_steer)),
+            "steer_within_one_bin": float(np.mean(np.abs(steer - true_steer) <= 1)),
+            "accel_top1": float(np.mean(accel == samples["acc_id"][idx])),
+            "value_mae": float(np.mean(np.abs(value - label))), "value_label_mean": float(np.mean(label)),
+            "value_predicted_mean": float(np.mean(value))}
 
 
 def score(data: Path, checkpoint: str | None = None) -> dict:
