@@ -61,5 +61,25 @@ def planner_options(name: str, trials: int | None = None, time: float | None = N
     return options
 
 
+def parse_settings(spec: str) -> dict[str, int | float | bool | str]:
+    """``NAME=VALUE,...`` (``--set``) as a dict of numbers, true/false, or text."""
+    settings = {}
+    for part in spec.split(","):
+        name, eq, text = (x.strip() for x in part.partition("="))
+        if not (name and eq and text):
+            raise UserError(f"--set {spec!r}: use NAME=VALUE,NAME=VALUE")
+        settings[name] = _parse_value(text)
+    return settings
+
+
+def _parse_value(text: str) -> int | float | bool | str:
+    for kind in (int, float):
+        try:
+            return kind(text)
+        except ValueError:
+            pass
+    return {"true": True, "false": False}.get(text.lower(), text)
+
+
 __all__ = ["Command", "NET_PLANNERS", "Observation", "PLANNERS", "Planner", "SEARCH_PLANNERS", "Task", "VALUE_PLANNERS",
-           "make_planner", "planner_options"]
+           "make_planner", "parse_settings", "planner_options"]

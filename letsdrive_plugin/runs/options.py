@@ -7,7 +7,14 @@ import argparse
 from sumo_scenarios import UserError, load_scenario, resolve_maps
 
 from ..driving.params import MOTION_MODELS
-from ..planners import NET_PLANNERS, PLANNERS, SEARCH_PLANNERS, VALUE_PLANNERS
+from ..planners import (
+    NET_PLANNERS,
+    PLANNERS,
+    SEARCH_PLANNERS,
+    VALUE_PLANNERS,
+    make_planner,
+    parse_settings,
+)
 from .jobs import EpisodeJob, make_jobs
 
 
@@ -119,37 +126,15 @@ def value_depths(depth: int | None, planners: list[str]) -> dict[str, dict]:
     return {p: {"value_depth": depth} for p in valued}
 
 
-def parse_settings(spec: str) -> dict[str, int | float | bool | str]:
-    """``NAME=VALUE,...`` (``--set``) as a dict of numbers, true/false, or text."""
-    settings = {}
-    for part in spec.split(","):
-        name, eq, text = (x.strip() for x in part.partition("="))
-        if not (name and eq and text):
-            raise UserError(f"--set {spec!r}: use NAME=VALUE,NAME=VALUE")
-        settings[name] = _parse_value(text)
-    return settings
-
-
 def planner_settings(spec: str | None, planners: list[str]) -> dict[str, dict]:
     """``--set`` as the same overrides for every planner of ``planners``, each planner built
     once here so that a field it does not take is one error line before any drive."""
     if spec is None:
         return {}
     settings = parse_settings(spec)
-    from ..planners import make_planner
-
     for name in planners:
         make_planner(name, **settings)
     return {name: dict(settings) for name in planners}
-
-
-def _parse_value(text: str) -> int | float | bool | str:
-    for kind in (int, float):
-        try:
-            return kind(text)
-        except ValueError:
-            pass
-    return {"true": True, "false": False}.get(text.lower(), text)
 
 
 def planner_configs(args: argparse.Namespace, planners: list[str]) -> dict[str, dict]:

@@ -90,12 +90,10 @@ def main(argv: list[str]) -> int:
     if args.tripinfo:
         sumo_args += ["--tripinfo-output.write-unfinished", "true"]
     config = replace(config, sumo_args=tuple(sumo_args))
-    from ..planners import make_planner, planner_options
+    from ..planners import make_planner, parse_settings, planner_options
 
     budget = planner_options(args.planner, args.trials, args.budget, args.checkpoint, args.value_depth, args.motion)
     if args.settings is not None:
-        from ..runs.options import parse_settings
-
         settings = parse_settings(args.settings)
         if budget.keys() & settings.keys():
             raise UserError(f"--set {', '.join(sorted(budget.keys() & settings.keys()))}: another option sets it")
