@@ -255,12 +255,17 @@ def test_motion_option_sets_the_pedestrians_motion_in_the_tree():
 
 
 def test_set_option_reaches_every_planner_of_the_run_and_its_rows():
+    import argparse
+
     from letsdrive_plugin.planners import make_planner
     from letsdrive_plugin.runs.jobs import make_jobs
-    from letsdrive_plugin.runs.options import planner_settings
+    from letsdrive_plugin.runs.options import add_batch_arguments, planner_configs
     from sumo_scenarios import resolve_maps
 
-    configs = planner_settings("puct=0.5,depth=12,lazy=false", ["joint-pomdp", "decoupled-pomdp"])
+    parser = argparse.ArgumentParser()
+    add_batch_arguments(parser)
+    args = parser.parse_args(["--set", "puct=0.5,depth=12,lazy=false"])
+    configs = planner_configs(args, ["joint-pomdp", "decoupled-pomdp"])
     assert configs["joint-pomdp"] == configs["decoupled-pomdp"] == {"puct": 0.5, "depth": 12, "lazy": False}
     search = make_planner("joint-pomdp", **configs["joint-pomdp"]).config.search
     assert (search.puct, search.depth, search.lazy) == (0.5, 12, False)

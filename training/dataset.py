@@ -23,6 +23,14 @@ def load_manifest(root: Path) -> dict:
     return data
 
 
+def dataset_layout(root: Path):
+    """The :class:`HistoryLayout` a dataset's images were drawn with (its manifest's record)."""
+    from letsdrive_plugin.features.raster import HistoryLayout
+
+    record = load_manifest(root)["layout"]
+    return HistoryLayout(**{k: tuple(v) if isinstance(v, list) else v for k, v in record.items()})
+
+
 def load_samples(root: Path, collision_free: bool = False) -> dict[str, np.ndarray]:
     """Every sample of the drives indexed in ``root/episodes.jsonl`` (optionally only
     collision-free drives), concatenated in index order, with ``map``, ``seed`` and

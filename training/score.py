@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .dataset import load_manifest, load_samples
+from .dataset import dataset_layout, load_samples
 from .train import dataset_hash, split_by_drive
 
 SPEED_BANDS = ((0.0, 0.05), (0.05, 0.5), (0.5, 1.0), (1.0, float("inf")))  # m/s; [lo, hi)
@@ -74,13 +74,10 @@ def _scores(samples, idx, steer, accel, value) -> dict:
 def score(data: Path, checkpoint: str | None = None) -> dict:
     """The checkpoint's scores on ``data``'s held-out drives: ``all`` and per speed band
     (collision-free drives), ``collision_drives`` (the value there above all)."""
-    from letsdrive_plugin.features.raster import HistoryLayout
     from letsdrive_plugin.nets.checkpoint import load_checkpoint
 
     data = Path(data)
-    layout_record = load_manifest(data)["layout"]
-    layout = HistoryLayout(**{k: tuple(v) if isinstance(v, list) else v for k, v in layout_record.items()})
-    net, manifest = load_checkpoint(checkpoint, layout)
+    net, manifest = load_checkpoint(checkpoint, dataset_layout(data))
     samples = load_samples(data)
     same_data = manifest["dataset"]["hash"] == dataset_hash(data)
     safe, crashed = held_out(samples, manifest, same_data)

@@ -37,7 +37,7 @@ import numpy as np
 from letsdrive_plugin.nets.heads import STEER_BINS
 from sumo_scenarios import UserError
 
-from .dataset import load_manifest, load_samples
+from .dataset import dataset_layout, load_samples
 
 METRICS = ("epoch", "train_loss", "val_loss", "val_steer_acc", "val_accel_acc", "val_value_mae", "lr", "seconds")
 
@@ -114,7 +114,6 @@ def train(data: Path, out: Path, arch: str = "tiny", epochs: int = 50, batch: in
     import torch
     from tqdm import tqdm
 
-    from letsdrive_plugin.features.raster import HistoryLayout
     from letsdrive_plugin.nets.architectures import make_net
     from letsdrive_plugin.nets.checkpoint import save_checkpoint
     from letsdrive_plugin.nets.heads import VALUE_SCALE
@@ -122,8 +121,7 @@ def train(data: Path, out: Path, arch: str = "tiny", epochs: int = 50, batch: in
     if epochs < 1 or batch < 1 or not lr > 0 or not 0 < val_fraction < 1 or patience < 1 or threads < 1:
         raise UserError("--epochs, --batch, --patience, --workers >= 1, --lr > 0, validation fraction in (0, 1)")
     data, out = Path(data), Path(out)
-    manifest = load_manifest(data)
-    layout = HistoryLayout(**{k: tuple(v) if isinstance(v, list) else v for k, v in manifest["layout"].items()})
+    layout = dataset_layout(data)
     samples = load_samples(data, collision_free=collision_free)
     train_idx, val_idx = split_by_drive(samples["map"], samples["seed"], val_fraction, seed)
     torch.set_num_threads(threads)

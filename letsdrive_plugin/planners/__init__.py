@@ -61,8 +61,18 @@ def planner_options(name: str, trials: int | None = None, time: float | None = N
     return options
 
 
-def parse_settings(spec: str) -> dict[str, int | float | bool | str]:
-    """``NAME=VALUE,...`` (``--set``) as a dict of numbers, true/false, or text."""
+def with_settings(options: dict, spec: str | None) -> dict:
+    """``options`` with ``--set NAME=VALUE,...`` added (numbers, true/false, or text); a name
+    that ``options`` already sets (another flag's) is refused."""
+    if spec is None:
+        return options
+    settings = _parse_settings(spec)
+    if options.keys() & settings.keys():
+        raise UserError(f"--set {', '.join(sorted(options.keys() & settings.keys()))}: another option sets it")
+    return {**options, **settings}
+
+
+def _parse_settings(spec: str) -> dict[str, int | float | bool | str]:
     settings = {}
     for part in spec.split(","):
         name, eq, text = (x.strip() for x in part.partition("="))
@@ -82,4 +92,4 @@ def _parse_value(text: str) -> int | float | bool | str:
 
 
 __all__ = ["Command", "NET_PLANNERS", "Observation", "PLANNERS", "Planner", "SEARCH_PLANNERS", "Task", "VALUE_PLANNERS",
-           "make_planner", "parse_settings", "planner_options"]
+           "make_planner", "planner_options", "with_settings"]

@@ -13,7 +13,7 @@ from ..planners import (
     SEARCH_PLANNERS,
     VALUE_PLANNERS,
     make_planner,
-    parse_settings,
+    with_settings,
 )
 from .jobs import EpisodeJob, make_jobs
 
@@ -126,17 +126,6 @@ def value_depths(depth: int | None, planners: list[str]) -> dict[str, dict]:
     return {p: {"value_depth": depth} for p in valued}
 
 
-def planner_settings(spec: str | None, planners: list[str]) -> dict[str, dict]:
-    """``--set`` as the same overrides for every planner of ``planners``, each planner built
-    once here so that a field it does not take is one error line before any drive."""
-    if spec is None:
-        return {}
-    settings = parse_settings(spec)
-    for name in planners:
-        make_planner(name, **settings)
-    return {name: dict(settings) for name in planners}
-
-
 def planner_configs(args: argparse.Namespace, planners: list[str]) -> dict[str, dict]:
     """Check the planner names and turn ``--trials``, ``--search``, ``--motion``, ``--value-depth``,
     ``--checkpoint`` and ``--set`` into each planner's configuration overrides."""
@@ -148,11 +137,10 @@ def planner_configs(args: argparse.Namespace, planners: list[str]) -> dict[str, 
                         *value_depths(args.value_depth, planners).items(),
                         *checkpoint_configs(args.checkpoint, planners).items()):
         configs[name] = {**configs.get(name, {}), **extra}
-    for name, extra in planner_settings(args.settings, planners).items():
-        if configs.get(name, {}).keys() & extra.keys():
-            raise UserError(f"--set {', '.join(sorted(configs[name].keys() & extra.keys()))}: "
-                            "another option of this command sets it")
-        configs[name] = {**configs.get(name, {}), **extra}
+    if args.settings is not None:
+        for name in planners:
+            configs[name] = with_settings(configs.get(name, {}), args.settings)
+            make_planner(name, **configs[name])  # a field it does not take: one error line before any drive
     return configs
 
 

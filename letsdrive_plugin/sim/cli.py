@@ -90,14 +90,10 @@ def main(argv: list[str]) -> int:
     if args.tripinfo:
         sumo_args += ["--tripinfo-output.write-unfinished", "true"]
     config = replace(config, sumo_args=tuple(sumo_args))
-    from ..planners import make_planner, parse_settings, planner_options
+    from ..planners import make_planner, planner_options, with_settings
 
-    budget = planner_options(args.planner, args.trials, args.budget, args.checkpoint, args.value_depth, args.motion)
-    if args.settings is not None:
-        settings = parse_settings(args.settings)
-        if budget.keys() & settings.keys():
-            raise UserError(f"--set {', '.join(sorted(budget.keys() & settings.keys()))}: another option sets it")
-        budget.update(settings)
+    budget = with_settings(planner_options(args.planner, args.trials, args.budget, args.checkpoint, args.value_depth,
+                                           args.motion), args.settings)
     planner = make_planner(args.planner, **budget)
     bar, on_step = _progress(config.max_time, not args.no_progress and sys.stderr.isatty())
     try:
