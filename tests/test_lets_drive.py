@@ -272,3 +272,44 @@ def test_training_with_augmentation_is_recorded_and_not_mixed_on_resume(tmp_path
     assert json.loads((tmp_path / "manifest.json").read_text())["training"]["augment"] is True
     with pytest.raises(UserError, match="another architecture, dataset or loss"):
         train(DATA, tmp_path, "tiny", epochs=2, progress=False)
+
+
+def test_an_ego_anchored_net_trains_on_redrawn_images_and_planners_draw_them(tmp_path):
+    """``anchor="ego"``: the samples' images drawn again car-anchored (what the planner's raster
+    draws for that history), the manifest says so, the planners take the checkpoint's layout,
+    and a planner of world images refuses it."""
+    from letsdrive_plugin.features.raster import HistoryRaster
+    from training.dataset import dataset_layout, images_in, load_samples
+
+    samples = load_samples(DATA)
+    drawn = dataset_layout(DATA)
+    ego = HistoryLayout.ego()
+    images = images_in(samples, drawn, ego)
+    i = len(images) // 2
+    raster = HistoryRaster(load_scenario(str(samples["map"][i])), ego)
+    path = samples["path"][samples["path_offsets"][i]:samples["path_offsets"][i + 1]]
+    want = raster.image(samples["car_hist"][i], samples["ped_hist"][i], path)
+    assert np.allclose(images[i], want, atol=1e-3) and not np.allclose(images[i], samples["images"][i], atol=1e-2)
+    assert images_in(samples, drawn, drawn) is samples["images"]
+    with pytest.raises(UserError, match="only their anchor"):
+        images_in(samples, drawn, HistoryLayout.ego(frames=3))
+    train(DATA, tmp_path, "tiny", epochs=1, progress=False, augment=True, anchor="ego")
+    manifest = json.loads((tmp_path / "manifest.json").read_text())
+    assert manifest["layout"]["anchor"] == "ego" and manifest["training"]["anchor"] == "ego"
+    assert make_planner("lets-drive", checkpoint=str(tmp_path)).layout == ego
+    assert make_planner("lets-drive-imitation", checkpoint=str(tmp_path)).layout == ego
+    with pytest.raises(CheckpointError, match="trained on other images.*anchor='ego'"):
+        load_runner(tmp_path, HistoryLayout())
+    with pytest.raises(UserError, match="another architecture, dataset or loss"):
+        train(DATA, tmp_path, "tiny", epochs=2, progress=False, augment=True)
+
+
+def test_ego_augmentation_only_mirrors():
+    from training.train import symmetric
+
+    images, steer = torch.rand(64, 9, 32, 32), torch.randint(0, 14, (64,))
+    out, classes = symmetric(images, steer, torch.Generator().manual_seed(0), torch, turns=False)
+    mirrored = torch.tensor([torch.equal(torch.flip(x, dims=(2,)), y) for x, y in zip(images, out)])
+    kept = torch.tensor([torch.equal(x, y) for x, y in zip(images, out)])
+    assert bool((mirrored ^ kept).all()) and 0 < int(mirrored.sum()) < 64
+    assert torch.equal(classes[mirrored], 13 - steer[mirrored]) and torch.equal(classes[kept], steer[kept])

@@ -114,3 +114,43 @@ def test_a_search_particle_draws_like_the_world_it_came_from():
     c, p = state_history(rows, 8)
     assert np.isinf(p[:, 6:]).all()
     assert np.array_equal(raster.image(c, p, path), raster.image(cars, peds, path))
+
+
+def test_an_ego_window_is_the_world_window_seen_from_the_car(raster):
+    """Heading north from (0, -10), the car's window (30 m ahead, 10 m behind) is the map square:
+    the same pixels in every moving channel, the resampled buildings close to the drawn ones."""
+    ego = HistoryRaster(load_scenario("test-five-arm"), HistoryLayout.ego())
+    cars, peds, path = _random_history(np.random.default_rng(3))
+    cars[:, 0], cars[:, 1], cars[:, 2] = 0.0, -10.0 - 0.5 * np.arange(4), np.pi / 2
+    world, mine = raster.image(cars, peds, path), ego.image(cars, peds, path)
+    moving = [c for c in range(9) if c not in (0, 1, 2, 3)]
+    assert np.array_equal(world[moving], mine[moving])
+    statics = ego.statics(ego.frames(cars[None]))[0]
+    assert np.abs(statics - raster.static)[1:-1, 1:-1].max() < 0.15  # the border row: OpenCV's reflected edge
+
+
+def test_an_ego_window_turns_and_moves_with_the_car():
+    """The whole scene turned and shifted about the car: the same ego image, buildings aside."""
+    ego = HistoryRaster(load_scenario("cross-10"), HistoryLayout.ego())
+    cars, peds, path = _random_history(np.random.default_rng(4))
+    turn, shift = 0.7, np.array([3.0, -2.0])
+    rot = np.array([[np.cos(turn), -np.sin(turn)], [np.sin(turn), np.cos(turn)]])
+
+    def move(xy):
+        with np.errstate(invalid="ignore"):  # absent pedestrians stay non-finite
+            return (xy - cars[0, :2]) @ rot.T + cars[0, :2] + shift
+
+    moved = cars.copy()
+    moved[:, :2], moved[:, 2] = move(cars[:, :2]), cars[:, 2] + turn
+    a, b = ego.image(cars, peds, path), ego.image(moved, move(peds), move(path))
+    assert np.allclose(a[4:], b[4:], atol=1e-6)  # path and car channels
+    assert not np.allclose(ego.statics(ego.frames(cars[None])), ego.statics(ego.frames(moved[None])))
+
+
+def test_layouts_name_their_anchor_and_old_records_are_world_anchored():
+    with pytest.raises(ValueError, match="anchor 'car'"):
+        HistoryLayout(anchor="car")
+    record = {"frames": 4, "size": 32, "levels": 5, "extent": 40.0, "centre": [0.0, 0.0], "frame_dt": 0.3,
+              "channels": 9}
+    assert HistoryLayout.from_record(record) == HistoryLayout()
+    assert HistoryLayout.from_record({**record, "anchor": "ego", "centre": [0.0, 10.0]}) == HistoryLayout.ego()

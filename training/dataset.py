@@ -27,8 +27,32 @@ def dataset_layout(root: Path):
     """The :class:`HistoryLayout` a dataset's images were drawn with (its manifest's record)."""
     from letsdrive_plugin.features.raster import HistoryLayout
 
-    record = load_manifest(root)["layout"]
-    return HistoryLayout(**{k: tuple(v) if isinstance(v, list) else v for k, v in record.items()})
+    return HistoryLayout.from_record(load_manifest(root)["layout"])
+
+
+def images_in(samples: dict[str, np.ndarray], drawn, layout) -> np.ndarray:
+    """(n, C, S, S) float16: the samples' images in ``layout`` — as the dataset holds them if it
+    drew them in that layout (``drawn``), else drawn again from each sample's recorded
+    history and path, map by map (the same pictures a planner with that layout draws)."""
+    from dataclasses import replace
+
+    from letsdrive_plugin.features.raster import HistoryRaster
+
+    if layout == drawn:
+        return samples["images"]
+    if replace(layout, anchor=drawn.anchor, centre=drawn.centre) != drawn:
+        raise UserError(f"the dataset's images are {drawn.frames} frames of {drawn.size} pixels over {drawn.extent} m; "
+                        "only their anchor can be changed when they are drawn again")
+    from sumo_scenarios import load_scenario
+
+    out = np.empty((len(samples["step"]), layout.channels, layout.size, layout.size), np.float16)
+    offsets = samples["path_offsets"]
+    for name in np.unique(samples["map"]):
+        raster = HistoryRaster(load_scenario(str(name)), layout)
+        for i in np.flatnonzero(samples["map"] == name):
+            out[i] = raster.image(samples["car_hist"][i], samples["ped_hist"][i],
+                                  samples["path"][offsets[i]:offsets[i + 1]])
+    return out
 
 
 def load_samples(root: Path, collision_free: bool = False) -> dict[str, np.ndarray]:

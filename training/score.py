@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .dataset import dataset_layout, load_samples
+from .dataset import dataset_layout, images_in, load_samples
 from .train import dataset_hash, split_by_drive
 
 SPEED_BANDS = ((0.0, 0.05), (0.05, 0.5), (0.5, 1.0), (1.0, float("inf")))  # m/s; [lo, hi)
@@ -75,10 +75,12 @@ def score(data: Path, checkpoint: str | None = None) -> dict:
     """The checkpoint's scores on ``data``'s held-out drives: ``all`` and per speed band
     (collision-free drives), ``collision_drives`` (the value there above all)."""
     from letsdrive_plugin.nets.checkpoint import load_checkpoint
+    from letsdrive_plugin.nets.runtime import checkpoint_layout
 
     data = Path(data)
-    net, manifest = load_checkpoint(checkpoint, dataset_layout(data))
+    net, manifest = load_checkpoint(checkpoint)
     samples = load_samples(data)
+    samples["images"] = images_in(samples, dataset_layout(data), checkpoint_layout(manifest))
     same_data = manifest["dataset"]["hash"] == dataset_hash(data)
     safe, crashed = held_out(samples, manifest, same_data)
     steer, accel, value = predict(net, samples, safe)

@@ -13,7 +13,9 @@ its decisions and decelerates in under 20 %: unweighted, the argmax policy never
 ``augment`` turns each training sample by one of the square's eight symmetries (rotations by
 90 degrees, each mirrored or not), drawn per sample: the window is the map square centred on
 the map, so a turned image is exactly the sample of the turned map, with the same speed,
-acceleration and value and, when mirrored, the opposite steering.
+acceleration and value and, when mirrored, the opposite steering.  ``anchor="ego"`` trains on
+car-anchored images (:meth:`HistoryLayout.ego`), drawn again from the samples' recorded
+histories; there the car always heads up, so ``augment`` mirrors left-right only.
 
 An output folder holds the best epoch's checkpoint (``model.pt`` + ``manifest.json``,
 :mod:`letsdrive_plugin.nets.checkpoint`), ``metrics.csv`` (one row per epoch), ``curves.png``
@@ -37,7 +39,7 @@ import numpy as np
 from letsdrive_plugin.nets.heads import STEER_BINS
 from sumo_scenarios import UserError
 
-from .dataset import dataset_layout, load_samples
+from .dataset import dataset_layout, images_in, load_samples
 
 METRICS = ("epoch", "train_loss", "val_loss", "val_steer_acc", "val_accel_acc", "val_value_mae", "lr", "seconds")
 
@@ -62,11 +64,28 @@ def split_by_drive(maps: np.ndarray, seeds: np.ndarray, val_fraction: float, see
     return np.flatnonzero(~is_val), np.flatnonzero(is_val)
 
 
-def symmetric(images, steer, rng, torch):
+def anchored(drawn, anchor: str | None):
+    """The layout to train in: the dataset's (``drawn``) with ``anchor`` None or its own, else
+    the same pictures car-anchored (:meth:`HistoryLayout.ego`)."""
+    from dataclasses import replace
+
+    from letsdrive_plugin.features.raster import ANCHORS, HistoryLayout
+
+    if anchor is None or anchor == drawn.anchor:
+        return drawn
+    if anchor != "ego":
+        raise UserError(f"--anchor {anchor!r}: a {drawn.anchor}-anchored dataset trains as it is or with "
+                        f"--anchor ego (anchors: {', '.join(ANCHORS)})")
+    return replace(drawn, anchor="ego", centre=HistoryLayout.ego().centre)
+
+
+def symmetric(images, steer, rng, torch, turns: bool = True):
     """The batch (B, C, S, S) with each image turned by one of the square's eight symmetries
     (k quarter turns counter-clockwise, then a left-right mirror or not), and its steering
-    classes (B,), mirrored where the image is."""
+    classes (B,), mirrored where the image is; with ``turns`` False only mirrored or not."""
     pick = torch.randint(0, 8, (len(images),), generator=rng)
+    if not turns:
+        pick -= pick % 4
     out, classes = images.clone(), steer.clone()
     for g in range(1, 8):
         rows = pick == g
@@ -109,7 +128,8 @@ def plot_curves(rows: list[dict], path: Path) -> None:
 
 def train(data: Path, out: Path, arch: str = "tiny", epochs: int = 50, batch: int = 128, lr: float = 1e-3,
           seed: int = 0, val_fraction: float = 0.1, patience: int = 5, collision_free: bool = True,
-          threads: int = 1, progress: bool = True, balance_accel: bool = False, augment: bool = False) -> dict:
+          threads: int = 1, progress: bool = True, balance_accel: bool = False, augment: bool = False,
+          anchor: str | None = None) -> dict:
     """Train (or resume) a net; returns the best epoch's metrics."""
     import torch
     from tqdm import tqdm
@@ -121,12 +141,13 @@ def train(data: Path, out: Path, arch: str = "tiny", epochs: int = 50, batch: in
     if epochs < 1 or batch < 1 or not lr > 0 or not 0 < val_fraction < 1 or patience < 1 or threads < 1:
         raise UserError("--epochs, --batch, --patience, --workers >= 1, --lr > 0, validation fraction in (0, 1)")
     data, out = Path(data), Path(out)
-    layout = dataset_layout(data)
+    drawn = dataset_layout(data)
+    layout = anchored(drawn, anchor)
     samples = load_samples(data, collision_free=collision_free)
     train_idx, val_idx = split_by_drive(samples["map"], samples["seed"], val_fraction, seed)
     torch.set_num_threads(threads)
     torch.manual_seed(seed)
-    images = torch.from_numpy(samples["images"].astype(np.float32))
+    images = torch.from_numpy(images_in(samples, drawn, layout).astype(np.float32))
     speed = torch.from_numpy(samples["speed"].astype(np.float32))
     steer = torch.from_numpy(samples["steer_bin"].astype(np.int64))
     accel = torch.from_numpy(samples["acc_id"].astype(np.int64))
@@ -145,7 +166,8 @@ def train(data: Path, out: Path, arch: str = "tiny", epochs: int = 50, batch: in
     if state_file.exists():
         state = torch.load(state_file, weights_only=False)
         if (state["arch"], state.get("config"), state["dataset"], state.get("balance_accel", False),
-                state.get("augment", False)) != (arch, asdict(net.config), dataset_hash(data), balance_accel, augment):
+                state.get("augment", False), state.get("anchor", "world")) != (
+                arch, asdict(net.config), dataset_hash(data), balance_accel, augment, layout.anchor):
             raise UserError(f"{out} holds a run of another architecture, dataset or loss; use a new --out")
         net.load_state_dict(state["net"])
         opt.load_state_dict(state["opt"])
@@ -157,7 +179,7 @@ def train(data: Path, out: Path, arch: str = "tiny", epochs: int = 50, batch: in
                         "collision_free": collision_free},
             "training": {"arch": arch, "batch": batch, "lr": lr, "seed": seed, "val_fraction": val_fraction,
                          "epochs": epochs, "patience": patience, "balance_accel": balance_accel,
-                         "augment": augment}}
+                         "augment": augment, "anchor": layout.anchor}}
     for epoch in range(start, epochs + 1):
         if stale >= patience:
             break
@@ -169,7 +191,8 @@ def train(data: Path, out: Path, arch: str = "tiny", epochs: int = 50, batch: in
                    file=sys.stderr, leave=False, dynamic_ncols=True)
         for i in bar:
             b = order[i:i + batch]
-            x, classes = symmetric(images[b], steer[b], rng, torch) if augment else (images[b], steer[b])
+            x, classes = (symmetric(images[b], steer[b], rng, torch, turns=layout.anchor == "world") if augment
+                          else (images[b], steer[b]))
             loss, _ = _losses(net, x, speed[b], classes, accel[b], value[b], torch, weights)
             opt.zero_grad()
             loss.backward()
@@ -194,7 +217,7 @@ def train(data: Path, out: Path, arch: str = "tiny", epochs: int = 50, batch: in
             stale += 1
         tmp = out / "last.pt.tmp"
         torch.save({"arch": arch, "config": asdict(net.config), "dataset": info["dataset"]["hash"], "balance_accel": balance_accel,
-                    "augment": augment, "net": net.state_dict(), "opt": opt.state_dict(),
+                    "augment": augment, "anchor": layout.anchor, "net": net.state_dict(), "opt": opt.state_dict(),
                     "sched": sched.state_dict(), "rng": rng.get_state(), "rows": rows, "best": best, "stale": stale,
                     "epoch": epoch}, tmp)
         os.replace(tmp, state_file)
@@ -226,6 +249,9 @@ def main_args(p) -> None:
                    help="weight the acceleration classes by their inverse frequency (the argmax policy then brakes)")
     p.add_argument("--augment", action="store_true",
                    help="turn each training sample by one of the map square's eight symmetries (mirrors flip the steering)")
+    p.add_argument("--anchor", choices=("world", "ego"), default=None,
+                   help="what holds the images' window still: the map (the dataset's, the RSS paper's) or the car "
+                        "at the decision, heading up (drawn again from the recorded histories)")
     p.add_argument("--workers", type=int, default=1, help="torch threads (default 1)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar and no per-epoch line on stderr")
 
@@ -238,6 +264,6 @@ def run(args) -> int:
     result = train(Path(args.data), Path(args.out), args.arch, args.epochs, args.batch, args.lr, args.seed,
                    patience=args.patience, collision_free=not args.all_drives, threads=args.workers,
                    progress=not args.no_progress, balance_accel=args.balance_accel,
-                   augment=args.augment)
+                   augment=args.augment, anchor=args.anchor)
     print(json.dumps(result))
     return 0

@@ -16,6 +16,15 @@ Channel layout (the authors' RSS code, ``authors-code-facts.md`` §3.1), for a w
 Frames are ``frame_dt`` apart (a decision step, 0.3 s).  A history shorter than four frames
 repeats its oldest frame.
 
+``HistoryLayout.anchor`` says what holds the window still.  ``"world"`` is the RSS paper's: the
+map square, world-fixed.  ``"ego"`` is the authors' later code's: the car's pose at t, its heading
+up (:meth:`HistoryLayout.ego`: 30 m ahead, 10 m behind); the pictures then do not depend on where
+a junction lies or which way its roads run, only on what the car meets, so a net can carry what
+it learned to junctions it never saw and to networks larger than 40 m.  Every point is mapped
+into the window's frame on the way to its pixel, so one drawing code serves both; the static map
+(drawn once per map, world-fixed, at the output resolution) is resampled into each ego window
+bilinearly.
+
 What the paper builds — draw at 1024 x 1024 (0.039 m/px), then five Gaussian pyramid-down
 halvings — is :meth:`HistoryRaster.reference` (OpenCV).  :meth:`HistoryRaster.image` gives the
 same numbers without the 1024-pixel image: a pyramid-down is linear, so five of them are one
@@ -35,7 +44,7 @@ from __future__ import annotations
 
 import math
 from collections import deque
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from typing import NamedTuple
 
 import cv2
@@ -48,13 +57,15 @@ from ..physics.vehicle import VehicleParams
 
 PED_CHANNELS, PATH_CHANNEL, CAR_CHANNELS = (0, 1, 2, 3), 4, (5, 6, 7, 8)
 _BINOMIAL = np.array([1.0, 4.0, 6.0, 4.0, 1.0]) / 16.0
+ANCHORS = ("world", "ego")
 
 
 @dataclass(frozen=True)
 class HistoryLayout:
     """frames: history length.  size: output pixels per side.  levels: pyramid halvings
     (fine resolution = size * 2**levels).  extent: m per side of the window, centred on
-    ``centre`` (m).  frame_dt: s between frames."""
+    ``centre`` (m).  frame_dt: s between frames.  anchor: ``"world"`` (``centre`` in world
+    coordinates) or ``"ego"`` (``centre`` in the car's frame at t: m to its right, m ahead)."""
 
     frames: int = 4
     size: int = 32
@@ -62,10 +73,25 @@ class HistoryLayout:
     extent: float = 40.0
     centre: tuple[float, float] = (0.0, 0.0)
     frame_dt: float = 0.3
+    anchor: str = "world"
 
     def __post_init__(self):
         if self.frames < 1 or self.size < 1 or self.levels < 0 or self.extent <= 0:
             raise ValueError("HistoryLayout: frames, size >= 1, levels >= 0, extent > 0")
+        if self.anchor not in ANCHORS:
+            raise ValueError(f"HistoryLayout: anchor {self.anchor!r}, expected one of {', '.join(ANCHORS)}")
+
+    @classmethod
+    def ego(cls, **fields) -> "HistoryLayout":
+        """The car-anchored window: the car 10 m above the bottom edge, 30 m of road ahead."""
+        return cls(**{"anchor": "ego", "centre": (0.0, 10.0), **fields})
+
+    @classmethod
+    def from_record(cls, record: dict) -> "HistoryLayout":
+        """The layout a manifest recorded (lists back to tuples, derived entries such as
+        ``channels`` ignored, a record older than ``anchor`` read as world-anchored)."""
+        names = {f.name for f in fields(cls)}
+        return cls(**{k: tuple(v) if isinstance(v, list) else v for k, v in record.items() if k in names})
 
     @property
     def fine(self) -> int:
@@ -135,10 +161,14 @@ def compact_operator(op: np.ndarray) -> PyramidOperator:
 @njit(cache=True, inline="always")
 def _pixel(x, y, frame):
     """Fine (row, col) of world (x, y); (-1, -1) for absent (non-finite) points.
-    frame = (x0, y1, 1/res), as :attr:`HistoryLayout.frame`."""
+    frame = (x0, y1, 1/res, ox, oy, cos, sin): the window's left and top edges and fine pixels
+    per m in its own frame (:attr:`HistoryLayout.frame`), which is the world's turned by
+    (cos, sin) about (ox, oy) (:meth:`HistoryRaster.frames`)."""
     if not (math.isfinite(x) and math.isfinite(y)):
         return -1, -1
-    return int(math.floor((frame[1] - y) * frame[2])), int(math.floor((x - frame[0]) * frame[2]))
+    dx, dy = x - frame[3], y - frame[4]
+    u, v = frame[5] * dx - frame[6] * dy, frame[6] * dx + frame[5] * dy
+    return int(math.floor((frame[1] - v) * frame[2])), int(math.floor((u - frame[0]) * frame[2]))
 
 
 @njit(cache=True, inline="always")
@@ -277,9 +307,40 @@ def _rasterise(out, static, car_hist, ped_hist, path, corners, frame, start, w):
 
 
 @njit(cache=True)
-def _rasterise_batch(out, static, car_hist, ped_hist, path, path_start, corners, frame, start, w):
+def _rasterise_batch(out, statics, car_hist, ped_hist, path, path_start, corners, frames, start, w):
+    """statics (B or 1, S, S); frames (B, 7) as :func:`_pixel` takes them."""
     for b in range(out.shape[0]):
-        _rasterise(out[b], static, car_hist[b], ped_hist[b], path[path_start[b]:], corners, frame, start, w)
+        _rasterise(out[b], statics[min(b, statics.shape[0] - 1)], car_hist[b], ped_hist[b], path[path_start[b]:],
+                   corners, frames[b], start, w)
+
+
+@njit(cache=True)
+def _resample(out, world, world_frame, frames, window):
+    """out (B, S, S): the world-fixed static image ``world`` (``world_frame`` = (x0, y1, 1/res,
+    o): pixel (r, c) stands for the point (c + o, r + o) pixels from the top-left corner) read
+    bilinearly at the points that each window's pixels stand for (``window`` = (x0, y1, res,
+    o) in the window's frame, placed by ``frames`` (B, 7)); 0 outside.  A pyramid's output
+    pixel stands for the point 0.5 / 2**levels of a pixel in from its corner (pyrDown keeps
+    the even samples), not for its centre."""
+    n_r, n_c = world.shape
+    for b in range(out.shape[0]):
+        ox, oy, c, s = frames[b, 3], frames[b, 4], frames[b, 5], frames[b, 6]
+        for i in range(out.shape[1]):
+            v = window[1] - (i + window[3]) * window[2]
+            for j in range(out.shape[2]):
+                u = window[0] + (j + window[3]) * window[2]
+                x, y = ox + c * u + s * v, oy - s * u + c * v
+                r = (world_frame[1] - y) * world_frame[2] - world_frame[3]
+                q = (x - world_frame[0]) * world_frame[2] - world_frame[3]
+                r0, q0 = int(math.floor(r)), int(math.floor(q))
+                fr, fq = r - r0, q - q0
+                acc = 0.0
+                for a, wr in ((r0, 1.0 - fr), (r0 + 1, fr)):
+                    if 0 <= a < n_r:
+                        for e, wq in ((q0, 1.0 - fq), (q0 + 1, fq)):
+                            if 0 <= e < n_c:
+                                acc += wr * wq * world[a, e]
+                out[b, i, j] = acc
 
 
 class HistoryRaster:
@@ -289,23 +350,67 @@ class HistoryRaster:
                  vehicle: VehicleParams = VehicleParams()):
         self.layout, self.vehicle = layout, vehicle
         self.op = compact_operator(pyramid_operator(layout.fine, layout.levels))
-        self._frame = layout.frame
-        fine = np.zeros((layout.fine, layout.fine), np.float32)
-        for b in scenario.buildings:
-            cv2.fillPoly(fine, [self._cv_points(np.asarray(b.exterior.coords)[:, :2])], 1.0)
-        static = self._pyramid(fine)
-        self.static = static / static.max() if static.max() > 0 else static
+        self._frame = np.concatenate((layout.frame, (0.0, 0.0, 1.0, 0.0)))  # the world's own frame
+        if layout.anchor == "world":
+            self.static = self._static(scenario, layout)
+        else:
+            self._world = self._world_static(scenario)
         self._corners = np.array([[vehicle.front, vehicle.half_width], [-vehicle.rear, vehicle.half_width],
                                   [-vehicle.rear, -vehicle.half_width], [vehicle.front, -vehicle.half_width]])
 
-    def _pyramid(self, img: np.ndarray) -> np.ndarray:
-        for _ in range(self.layout.levels):
+    def _static(self, scenario: Scenario, layout: HistoryLayout) -> np.ndarray:
+        """The buildings of a world-fixed window: filled at the fine resolution, pyramided,
+        normalised to max 1."""
+        fine = np.zeros((layout.fine, layout.fine), np.float32)
+        for b in scenario.buildings:
+            cv2.fillPoly(fine, [self._cv_points(np.asarray(b.exterior.coords)[:, :2], layout)], 1.0)
+        static = self._pyramid(fine, layout.levels)
+        return static / static.max() if static.max() > 0 else static
+
+    def _world_static(self, scenario: Scenario) -> tuple[np.ndarray, np.ndarray]:
+        """The buildings over their whole extent at the output resolution (drawn at 8x and
+        pyramided, so a large network stays a few MB), for ego windows to resample, and that
+        image's frame (x0, y1, 1/res)."""
+        res = self.layout.extent / self.layout.size
+        if not scenario.buildings:
+            return np.zeros((1, 1)), np.array([0.0, 0.0, 1.0 / res, 0.5])
+        x0, y0, x1, y1 = np.array([b.bounds for b in scenario.buildings]).T
+        x0, y0, x1, y1 = x0.min() - 4 * res, y0.min() - 4 * res, x1.max() + 4 * res, y1.max() + 4 * res
+        levels = min(3, self.layout.levels)
+        side = int(np.ceil(max(x1 - x0, y1 - y0) / res)) << levels
+        world = HistoryLayout(size=side >> levels, levels=levels, extent=side * res / (1 << levels),
+                              centre=(x0 + side * res / (2 << levels), y1 - side * res / (2 << levels)))
+        return self._static(scenario, world), np.append(world.frame / (1.0, 1.0, 1 << levels), 0.5 / (1 << levels))
+
+    def _pyramid(self, img: np.ndarray, levels: int) -> np.ndarray:
+        for _ in range(levels):
             img = cv2.pyrDown(img)
         return img
 
-    def _cv_points(self, xy: np.ndarray) -> np.ndarray:
-        rc = self.layout.to_fine(xy)
+    def _cv_points(self, xy: np.ndarray, layout: HistoryLayout | None = None) -> np.ndarray:
+        rc = (layout or self.layout).to_fine(xy)
         return np.ascontiguousarray(rc[..., ::-1]).astype(np.int32)
+
+    def frames(self, car_hist: np.ndarray) -> np.ndarray:
+        """(B, 7) window frames of histories (B, T, >=3), as :func:`_pixel` takes them: the
+        world's own for a world-anchored layout; for an ego-anchored one the world turned by
+        pi/2 - yaw about the car at t, so that its heading points up."""
+        frames = np.tile(self._frame, (len(car_hist), 1))
+        if self.layout.anchor == "ego":
+            turn = np.pi / 2 - car_hist[:, 0, 2]
+            frames[:, 3:5] = car_hist[:, 0, :2]
+            frames[:, 5], frames[:, 6] = np.cos(turn), np.sin(turn)
+        return frames
+
+    def statics(self, frames: np.ndarray) -> np.ndarray:
+        """(B or 1, S, S) static channels of the windows ``frames`` (B, 7)."""
+        if self.layout.anchor == "world":
+            return self.static[None]
+        size, (x0, y1, inv) = self.layout.size, self.layout.frame
+        out = np.empty((len(frames), size, size))
+        _resample(out, *self._world, frames, np.array([x0, y1, self.layout.fine / inv / size,
+                                                        0.5 / (1 << self.layout.levels)]))
+        return out
 
     def outline(self, car: np.ndarray) -> np.ndarray:
         """World corners (..., 4, 2) of the car footprint for poses (..., >=3) (rear axle x, y, yaw)."""
@@ -321,8 +426,10 @@ class HistoryRaster:
         the path still ahead."""
         layout = self.layout
         out = np.empty((layout.channels, layout.size, layout.size), np.float32) if out is None else out
-        _rasterise(out, self.static, np.asarray(car_hist, np.float64), np.asarray(ped_hist, np.float64),
-                   np.asarray(path, np.float64), self._corners, self._frame, *self.op)
+        car_hist = np.asarray(car_hist, np.float64)
+        frames = self.frames(car_hist[None])
+        _rasterise(out, self.statics(frames)[0], car_hist, np.asarray(ped_hist, np.float64),
+                   np.asarray(path, np.float64), self._corners, frames[0], *self.op)
         return out
 
     def images(self, car_hist: np.ndarray, ped_hist: np.ndarray, path: np.ndarray,
@@ -331,19 +438,24 @@ class HistoryRaster:
         (P, >=2) shared by the batch and each image's first path point ``path_start`` (B,)."""
         layout = self.layout
         out = np.empty((len(car_hist), layout.channels, layout.size, layout.size), np.float32)
-        _rasterise_batch(out, self.static, np.asarray(car_hist, np.float64), np.asarray(ped_hist, np.float64),
+        car_hist = np.asarray(car_hist, np.float64)
+        frames = self.frames(car_hist)
+        _rasterise_batch(out, self.statics(frames), car_hist, np.asarray(ped_hist, np.float64),
                          np.asarray(path, np.float64), np.asarray(path_start, np.int64), self._corners,
-                         self._frame, *self.op)
+                         frames, *self.op)
         return out
 
     def reference(self, car_hist: np.ndarray, ped_hist: np.ndarray, path: np.ndarray) -> np.ndarray:
         """The paper's construction, slowly: draw each channel at the fine resolution with
-        OpenCV, pyrDown ``levels`` times, normalise, merge the static map."""
+        OpenCV, pyrDown ``levels`` times, normalise, merge the static map (world-anchored
+        layouts)."""
         layout = self.layout
+        if layout.anchor != "world":
+            raise ValueError("HistoryRaster.reference draws world-anchored layouts only")
         out = np.zeros((layout.channels, layout.size, layout.size), np.float32)
 
         def down(fine):
-            img = self._pyramid(fine)
+            img = self._pyramid(fine, layout.levels)
             return img / img.max() if img.max() > 0 else img
 
         t_len = len(car_hist)

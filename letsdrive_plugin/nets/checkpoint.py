@@ -19,7 +19,7 @@ from .. import package_version
 from ..features.raster import HistoryLayout
 from .architectures import IN_CHANNELS, DriveNet, NetConfig
 from .heads import VALUE_SCALE
-from .runtime import FORMAT, CheckpointError, file_sha256, layout_record, read_manifest
+from .runtime import FORMAT, CheckpointError, checkpoint_layout, file_sha256, layout_record, read_manifest
 
 
 def export_onnx(net: DriveNet, size: int = HistoryLayout().size) -> bytes:
@@ -57,14 +57,14 @@ def save_checkpoint(net: DriveNet, folder: Path, layout: HistoryLayout = History
     return folder
 
 
-def load_checkpoint(folder: str | Path | None = None, layout: HistoryLayout = HistoryLayout()) -> tuple[DriveNet, dict]:
+def load_checkpoint(folder: str | Path | None = None, layout: HistoryLayout | None = None) -> tuple[DriveNet, dict]:
     """The torch net (in eval mode) and manifest of a checkpoint folder (default: the one
-    shipped with the package), checked against ``layout``."""
+    shipped with the package), checked against ``layout`` (default: its own)."""
     folder, manifest = read_manifest(folder, layout)
     where = f"checkpoint {folder}"
     try:
         config = NetConfig(**{k: tuple(v) if isinstance(v, list) else v for k, v in manifest["config"].items()})
-        net = DriveNet(config, layout.size)
+        net = DriveNet(config, checkpoint_layout(manifest).size)
         net.load_state_dict(torch.load(folder / "model.pt", map_location="cpu", weights_only=True))
     except FileNotFoundError:
         raise CheckpointError(f"{where}: no model.pt") from None

@@ -36,9 +36,17 @@ def file_sha256(path: Path) -> str:
     return hashlib.sha256(Path(path).read_bytes()).hexdigest()
 
 
-def read_manifest(folder: str | Path | None = None, layout: HistoryLayout = HistoryLayout()) -> tuple[Path, dict]:
+def checkpoint_layout(manifest: dict, where: str = "the checkpoint") -> HistoryLayout:
+    """The images a checkpoint's nets were trained on, as its manifest records them."""
+    try:
+        return HistoryLayout.from_record(manifest["layout"])
+    except (KeyError, TypeError, ValueError) as exc:
+        raise CheckpointError(f"{where}: manifest.json records no readable image layout ({exc})") from None
+
+
+def read_manifest(folder: str | Path | None = None, layout: HistoryLayout | None = None) -> tuple[Path, dict]:
     """The folder (default: the checkpoint shipped with the package) and its manifest, checked
-    against ``layout``."""
+    against ``layout`` (default: the checkpoint's own, whose record must then be whole)."""
     folder = Path(folder) if folder is not None else SHIPPED
     where = f"checkpoint {folder}"
     if folder == SHIPPED and not (folder / "manifest.json").exists():
@@ -52,8 +60,8 @@ def read_manifest(folder: str | Path | None = None, layout: HistoryLayout = Hist
         raise CheckpointError(f"{where}: manifest.json is unreadable ({exc})") from None
     if manifest.get("format") != FORMAT:
         raise CheckpointError(f"{where}: format {manifest.get('format')!r}, expected {FORMAT!r}")
-    want = layout_record(layout)
-    got = manifest.get("layout", {})
+    want = layout_record(checkpoint_layout(manifest, where) if layout is None else layout)
+    got = {"anchor": "world", **manifest.get("layout", {})}  # manifests older than anchors are world-anchored
     diff = sorted(k for k in want if got.get(k) != want[k])
     if diff:
         raise CheckpointError(f"{where}: trained on other images ({', '.join(f'{k}={got.get(k)!r}' for k in diff)}; "
@@ -88,9 +96,9 @@ class NetRunner:
         return steer, accel, value
 
 
-def load_runner(folder: str | Path | None = None, layout: HistoryLayout = HistoryLayout()) -> tuple[NetRunner, dict]:
+def load_runner(folder: str | Path | None = None, layout: HistoryLayout | None = None) -> tuple[NetRunner, dict]:
     """The runner and manifest of a checkpoint folder (default: the shipped one), checked
-    against ``layout``: its ``model.onnx`` if that was exported from its ``model.pt``, else
+    against ``layout`` (default: its own, :func:`checkpoint_layout`): its ``model.onnx`` if that was exported from its ``model.pt``, else
     ``model.pt`` exported now."""
     folder, manifest = read_manifest(folder, layout)
     where = f"checkpoint {folder}"
@@ -101,4 +109,4 @@ def load_runner(folder: str | Path | None = None, layout: HistoryLayout = Histor
     from .checkpoint import export_onnx, load_checkpoint
 
     net, manifest = load_checkpoint(folder, layout)
-    return NetRunner(export_onnx(net, layout.size), where), manifest
+    return NetRunner(export_onnx(net, checkpoint_layout(manifest).size), where), manifest

@@ -30,9 +30,9 @@ import numpy as np
 from ..despot.tree import BLOCK, PARENT, Q_PARENT, START
 from ..driving.actions import ACC, CUR, DEC, acceleration
 from ..driving.layout import CAR_PATH_INDEX, CAR_V, state_history
-from ..features.raster import History, HistoryLayout, HistoryRaster
+from ..features.raster import History, HistoryRaster
 from ..nets.heads import STEER_BINS, VALUE_SCALE, joint_prior
-from ..nets.runtime import NetRunner, load_runner
+from ..nets.runtime import NetRunner, checkpoint_layout, load_runner
 from .base import Command, Observation, Planner, Task
 from .pomdp import JOINT_SEARCH, POMDPPlanner, POMDPPlannerConfig
 
@@ -129,12 +129,12 @@ class LetsDrive(POMDPPlanner):
         if int(value_depth) != value_depth or value_depth < 0:
             raise ValueError(f"value_depth must be a non-negative integer, got {value_depth!r}")
         self.net, self.manifest = load_runner(checkpoint)
+        self.layout = checkpoint_layout(self.manifest)  # the images the nets were trained on
         self.use_prior, self.use_value, self.value_depth = prior, value, int(value_depth)
 
     def guidance(self, task: Task) -> NetGuidance:
-        layout = HistoryLayout()  # the images the checkpoint was checked against
-        self.history = History(layout.frames)
-        self.nets = NetGuidance(self.net, HistoryRaster(task.scenario, layout, task.vehicle), self.params.n_peds,
+        self.history = History(self.layout.frames)
+        self.nets = NetGuidance(self.net, HistoryRaster(task.scenario, self.layout, task.vehicle), self.params.n_peds,
                                 self.use_prior, self.use_value, self.value_depth)
         return self.nets
 
@@ -156,13 +156,13 @@ class LetsDriveImitation(Planner):
 
     def __init__(self, checkpoint: str | None = None, rate_hz: float = 3.0):
         self.net, self.manifest = load_runner(checkpoint)
+        self.layout = checkpoint_layout(self.manifest)  # the images the net was trained on
         self.decision_period = 1.0 / rate_hz
 
     def reset(self, task: Task) -> None:
         from ..driving.intended_path import IntendedPath
 
         super().reset(task)
-        self.layout = HistoryLayout()  # the images the checkpoint was checked against
         self.raster = HistoryRaster(task.scenario, self.layout, task.vehicle)
         self.history = History(self.layout.frames)
         self.intended = IntendedPath(task.scenario, task.vehicle, task.goal, reference=task.path)
