@@ -19,7 +19,14 @@ from .. import package_version
 from ..features.raster import HistoryLayout
 from .architectures import IN_CHANNELS, DriveNet, NetConfig
 from .heads import VALUE_SCALE
-from .runtime import FORMAT, CheckpointError, checkpoint_layout, file_sha256, layout_record, read_manifest
+from .runtime import (
+    FORMAT,
+    CheckpointError,
+    checkpoint_layout,
+    file_sha256,
+    layout_record,
+    read_manifest,
+)
 
 
 def export_onnx(net: DriveNet, size: int = HistoryLayout().size) -> bytes:
