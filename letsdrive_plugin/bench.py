@@ -264,18 +264,20 @@ def bench_despot(problem: str, budget: float, episodes: int, workers: int = 1, o
             "steps_mean": float(np.mean([r["steps"] for r in rows]))}
 
 
-def bench_raster(repeats: int = 5, batch: int = 64, map_name: str = "cross-10") -> dict:
+def bench_raster(repeats: int = 5, batch: int = 64, map_name: str = "cross-10", anchor: str = "world") -> dict:
+    """Microseconds per image of a drive's histories; world-anchored images are also checked
+    against the paper's construction (the reference draws no other anchor)."""
     from sumo_scenarios import load_scenario
 
     from .driving.intended_path import IntendedPath
-    from .features.raster import HistoryRaster, history_window
+    from .features.raster import HistoryLayout, HistoryRaster, history_window
     from .sim.drive import DriveConfig, run_drive
 
     sc = load_scenario(map_name)
     drive = run_drive(DriveConfig(map=map_name, seed=0, mirror="none", max_time=30.0, record=True))
     frames = drive.frames[2::3]  # one per decision
     cars, peds = np.stack([f.car for f in frames]), np.stack([f.ped_pos for f in frames])
-    raster = HistoryRaster(sc)
+    raster = HistoryRaster(sc, HistoryLayout() if anchor == "world" else HistoryLayout.ego())
     intended = IntendedPath(sc, raster.vehicle, sc.ego_goals[drive.goal_arm])
     inputs, along = [], []  # along: (path, index) of each decision, for the batch
     for k in range(len(frames)):
@@ -299,12 +301,15 @@ def bench_raster(repeats: int = 5, batch: int = 64, map_name: str = "cross-10") 
         t0 = time.perf_counter()
         raster.images(c_b, p_b, path, starts)
         batched.append((time.perf_counter() - t0) / batch)
-    t0 = time.perf_counter()
-    refs = [raster.reference(*x) for x in inputs[::10]]
-    ref_us = (time.perf_counter() - t0) / len(refs) * 1e6
-    err = max(float(np.abs(raster.image(*x) - ref).max()) for x, ref in zip(inputs[::10], refs))
-    return {"us_per_image": float(np.median(single) * 1e6), "us_per_image_batched": float(np.median(batched) * 1e6),
-            "us_per_reference_image": ref_us, "images": len(inputs), "batch": batch, "max_abs_error_vs_reference": err,
+    ref_us = err = None
+    if anchor == "world":
+        t0 = time.perf_counter()
+        refs = [raster.reference(*x) for x in inputs[::10]]
+        ref_us = (time.perf_counter() - t0) / len(refs) * 1e6
+        err = max(float(np.abs(raster.image(*x) - ref).max()) for x, ref in zip(inputs[::10], refs))
+    return {"anchor": anchor, "us_per_image": float(np.median(single) * 1e6),
+            "us_per_image_batched": float(np.median(batched) * 1e6), "us_per_reference_image": ref_us,
+            "images": len(inputs), "batch": batch, "max_abs_error_vs_reference": err,
             "shape": list(out.shape), "map": map_name, "peds": int(peds.shape[1])}
 
 
@@ -394,6 +399,8 @@ def main(argv: list[str]) -> int:
     x.add_argument("--out", default=None, help="JSON-lines log of episodes; a rerun resumes from it")
     x.add_argument("--json", action="store_true", help="print the result as one JSON line")
     r = sub.add_parser("raster", help="history images, microseconds per image")
+    r.add_argument("--anchor", default="world", choices=("world", "ego"),
+                   help="the window held by the map (the RSS paper's) or by the car")
     r.add_argument("--json", action="store_true", help="print the result as one JSON line")
     e = sub.add_parser("env", help="gymnasium env steps per second")
     e.add_argument("--mirror", default="sumo", choices=("sumo", "none"), help="mirror the env into SUMO, or not")
@@ -421,9 +428,11 @@ def main(argv: list[str]) -> int:
         out = bench_nets(args.arch)
         text = f"{args.arch}: {out['macs'] / 1e6:.1f} M multiply-adds per image, {out['ms_per_batch20']:.1f} ms per 20"
     elif args.what == "raster":
-        out = bench_raster()
-        text = (f"history image {out['shape']}: {out['us_per_image']:.1f} us each, {out['us_per_image_batched']:.1f} us "
-                f"batched; max difference from the pyramid reference {out['max_abs_error_vs_reference']:.1e}")
+        out = bench_raster(anchor=args.anchor)
+        text = (f"{args.anchor}-anchored history image {out['shape']}: {out['us_per_image']:.1f} us each, "
+                f"{out['us_per_image_batched']:.1f} us batched")
+        if out["max_abs_error_vs_reference"] is not None:
+            text += f"; max difference from the pyramid reference {out['max_abs_error_vs_reference']:.1e}"
     elif args.what == "env":
         if args.steps < 1:
             p.error("--steps must be >= 1")
