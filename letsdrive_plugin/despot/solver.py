@@ -108,6 +108,7 @@ class SearchStats:
 
     trials: int = 0
     nodes: int = 0
+    overruled: int = 0  # new nodes whose learned value exceeded their upper bound (rollouts instead)
     max_depth: int = 0
     mean_depth: float = 0.0
     root_lower: float = 0.0
@@ -224,12 +225,19 @@ class Despot:
         guided = self.guidance.value(views) if views else None
         priors = self.guidance.prior(views) if views else None
         rows = slice(nodes.start, nodes.stop)
+        uppers = np.add.reduceat(self.model.upper_bound(states), cuts[:-1]) / k
         if guided is not None:
-            values, actions = np.asarray(guided[0], float) * tree.bf[rows, WEIGHT], np.asarray(guided[1])
+            values, actions = np.asarray(guided[0], float) * tree.bf[rows, WEIGHT], np.array(guided[1], np.int64)
+            # A learned value above the node's upper bound is no lower bound: believed, it would
+            # close the node (and, at the root, end the search) on the net's error alone.
+            depth = int(tree.bi[nodes.start, DEPTH])
+            for i in np.flatnonzero(values > uppers).tolist():
+                values[i], actions[i], _ = self._default_move(states[cuts[i]:cuts[i + 1]],
+                                                              scenarios[cuts[i]:cuts[i + 1]], depth)
+                self.stats.overruled += 1
         else:
             twins = np.arange(len(nodes)) if twins is None else twins
             values, actions = self._default_moves(nodes, states, scenarios, cuts, twins)
-        uppers = np.add.reduceat(self.model.upper_bound(states), cuts[:-1]) / k
         set_bounds(tree.bf, tree.bi, nodes.start, self.discounts, values, np.asarray(actions, np.int64), uppers, lam,
                    cfg.depth)
         if priors is not None:

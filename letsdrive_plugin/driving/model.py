@@ -78,7 +78,9 @@ class CrowdDrivingPOMDP(POMDP):
     def upper_bound(self, states):
         """Every step until the goal costs at least the time penalty, and the car covers at
         most v_max dt per step: the time penalty of the straight-line distance to the goal
-        region at full speed."""
+        region at full speed (``upper_bound="zero"``: no reward is positive)."""
+        if self.params.upper_bound == "zero":
+            return np.zeros(len(states))
         d = goal_gap(states[:, CAR_X], states[:, CAR_Y], self.goal[0], self.goal[1], self.ctx.goal_heading,
                      self.params.goal_tolerance)
         n = np.ceil(d / (self.vehicle.max_speed * self.params.dt))

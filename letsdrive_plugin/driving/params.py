@@ -15,6 +15,7 @@ from ..physics.vehicle import VehicleParams
 from .rewards import Rewards
 
 MOTION_MODELS = ("goal", "porca")
+UPPER_BOUNDS = ("goal", "zero")
 
 
 @dataclass(frozen=True)
@@ -33,7 +34,9 @@ class ModelParams:
     policy; it brakes when the gap ahead of the bumper is below the braking distance plus
     ``stop_dist`` and holds 0.5-1.0 m/s within ``slow_dist`` more (the authors' fixed 3.5 / 5 m
     froze the car in our crowds).  motion_model: "porca" (default: on 4 drives 4 successes against 2 for "goal",
-    whose pedestrians never yield to the car) or "goal"."""
+    whose pedestrians never yield to the car) or "goal".  upper_bound: "goal" (the time penalty
+    of the straight-line distance to the goal region at full speed) or "zero" (the largest
+    reward, the authors' RSS code's trivial bound, which never meets a learned value)."""
 
     dt: float = 0.3
     n_peds: int = 20
@@ -50,10 +53,13 @@ class ModelParams:
     stop_dist: float = 0.5
     slow_dist: float = 2.0
     motion_model: str = "porca"
+    upper_bound: str = "goal"
 
     def __post_init__(self):
         if self.motion_model not in MOTION_MODELS:
             raise ValueError(f"motion_model must be one of {MOTION_MODELS}, got {self.motion_model!r}")
+        if self.upper_bound not in UPPER_BOUNDS:
+            raise ValueError(f"upper_bound must be one of {UPPER_BOUNDS}, got {self.upper_bound!r}")
         if not (self.dt > 0 and self.n_peds >= 1 and 0 <= self.speed_noise <= 1):
             raise ValueError("ModelParams: dt > 0, n_peds >= 1, speed_noise in [0, 1]")
 

@@ -37,12 +37,17 @@ JOINT_SEARCH = replace(DRIVING_SEARCH, lazy=True)
 class POMDPPlannerConfig:
     """search: the DESPOT settings (``trials`` there makes decisions reproducible).  rate_hz:
     decisions per second.  replan_offset: m off the path that triggers a new Hybrid A*
-    search.  motion_model: "porca" or "goal" inside the tree."""
+    search.  motion_model: "porca" or "goal" inside the tree.  upper_bound: the new nodes'
+    upper bound, "goal" or "zero" (:class:`~letsdrive_plugin.driving.params.ModelParams`)."""
 
     search: DespotConfig = DRIVING_SEARCH
     rate_hz: float = 3.0
     replan_offset: float = 3.0
     motion_model: str = "porca"
+    upper_bound: str = "goal"
+
+    def __post_init__(self):
+        ModelParams(motion_model=self.motion_model, upper_bound=self.upper_bound)  # a bad name fails here, not mid-drive
 
     @classmethod
     def from_flat(cls, base: DespotConfig = DRIVING_SEARCH, **options) -> "POMDPPlannerConfig":
@@ -64,7 +69,7 @@ class POMDPPlanner(Planner):
     def reset(self, task: Task) -> None:
         super().reset(task)
         c = self.config
-        self.params = ModelParams(dt=self.decision_period, motion_model=c.motion_model)
+        self.params = ModelParams(dt=self.decision_period, motion_model=c.motion_model, upper_bound=c.upper_bound)
         self.model = CrowdDrivingPOMDP(task.scenario, task.vehicle, self.joint, self.params, self.rewards, self.porca)
         self.solver = Despot(self.model, c.search, self.guidance(task))
         self.belief = CrowdBelief(task.scenario, self.porca, task.vehicle, self.belief_params)
@@ -89,7 +94,8 @@ class POMDPPlanner(Planner):
         self.model.set_context(path, self.task.goal, dirs, self.task.goal_heading)
         result = self.solver.search(states, self.rng)
         s = result.stats
-        self._stats = {"trials": s.trials, "nodes": s.nodes, "max_depth": s.max_depth, "mean_depth": s.mean_depth,
+        self._stats = {"trials": s.trials, "nodes": s.nodes, "overruled": s.overruled, "max_depth": s.max_depth,
+                       "mean_depth": s.mean_depth,
                        "root_lower": s.root_lower, "root_upper": s.root_upper, "search_s": s.time_total,
                        "model_s": s.time_model, "bounds_s": s.time_bounds, "tree_s": s.time_tree}
         veh = self.task.vehicle
