@@ -169,6 +169,22 @@ def test_value_initialiser_replaces_the_default_policy_for_new_nodes():
         assert b.default_value == pytest.approx(0.95 ** b.depth * b.weight * -7.0)
 
 
+class Boundless(ConstantValue):
+    def value(self, nodes):
+        return np.full(len(nodes), 1e6), np.full(len(nodes), LISTEN)
+
+
+def test_a_value_above_the_upper_bound_is_overruled_by_the_default_policy():
+    """A learned value no return can reach would close its node (the root's gap, and so the
+    search, at once): such nodes take the default policy's value instead."""
+    parts = tiger_particles(0.5, 100)
+    plain = Despot(Tiger(), DespotConfig(scenarios=100, trials=4)).search(parts, np.random.default_rng(0))
+    r = Despot(Tiger(), DespotConfig(scenarios=100, trials=4), Boundless()).search(parts, np.random.default_rng(0))
+    assert r.stats.trials == 4 and r.stats.overruled == r.stats.nodes > 1
+    assert r.root.default_value == pytest.approx(plain.root.default_value)
+    assert plain.stats.overruled == 0
+
+
 def test_rocksample_model():
     m = RockSample(7, 8)
     s = np.array([[6, 3, 0b1000], [2, 0, 0b0001], [2, 0, 0b0000], [0, 0, 0]], np.int64)

@@ -39,8 +39,8 @@ def particle(car, peds=(), n=20):
     return row[None]
 
 
-def model(rewards=Rewards(), motion="goal", joint=False):
-    m = CrowdDrivingPOMDP(SC, VEH, joint, ModelParams(motion_model=motion, speed_noise=0.0), rewards)
+def model(rewards=Rewards(), motion="goal", joint=False, upper="goal"):
+    m = CrowdDrivingPOMDP(SC, VEH, joint, ModelParams(motion_model=motion, speed_noise=0.0, upper_bound=upper), rewards)
     path = np.stack([np.linspace(15, -15, 121), np.full(121, 2.5), np.full(121, math.pi)], 1)
     m.set_context(path, np.array([-15.0, 2.5]), np.zeros((20, len(SC.ped_goals), 2)))
     return m
@@ -117,6 +117,10 @@ def test_bounds_are_ordered():
                                     [(rng.uniform(-15, 15), rng.uniform(-4, 4), 1.0, 2, 0)]) for _ in range(50)])
     lower, _ = m.lower_bound(rows)
     assert np.all(m.upper_bound(rows) >= lower - 1e-9)
+    trivial = model(upper="zero").upper_bound(rows)
+    assert np.all(trivial == 0.0) and np.all(m.upper_bound(rows) < 0)
+    with pytest.raises(ValueError, match="upper_bound must be one of"):
+        ModelParams(upper_bound="tight")
 
 
 def test_belief_concentrates_on_the_goal_a_pedestrian_walks_to():

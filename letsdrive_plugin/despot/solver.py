@@ -226,17 +226,17 @@ class Despot:
         priors = self.guidance.prior(views) if views else None
         rows = slice(nodes.start, nodes.stop)
         uppers = np.add.reduceat(self.model.upper_bound(states), cuts[:-1]) / k
+        twins = np.arange(len(nodes)) if twins is None else twins
         if guided is not None:
             values, actions = np.asarray(guided[0], float) * tree.bf[rows, WEIGHT], np.array(guided[1], np.int64)
             # A learned value above the node's upper bound is no lower bound: believed, it would
             # close the node (and, at the root, end the search) on the net's error alone.
-            depth = int(tree.bi[nodes.start, DEPTH])
-            for i in np.flatnonzero(values > uppers).tolist():
-                values[i], actions[i], _ = self._default_move(states[cuts[i]:cuts[i + 1]],
-                                                              scenarios[cuts[i]:cuts[i + 1]], depth)
-                self.stats.overruled += 1
+            over = np.flatnonzero(values > uppers)
+            if len(over):
+                fallback = self._default_moves(nodes, states, scenarios, cuts, twins)
+                values[over], actions[over] = fallback[0][over], fallback[1][over]
+                self.stats.overruled += len(over)
         else:
-            twins = np.arange(len(nodes)) if twins is None else twins
             values, actions = self._default_moves(nodes, states, scenarios, cuts, twins)
         set_bounds(tree.bf, tree.bi, nodes.start, self.discounts, values, np.asarray(actions, np.int64), uppers, lam,
                    cfg.depth)
