@@ -182,8 +182,10 @@ def test_a_batch_of_node_images_is_each_node_drawn_alone(checkpoint):
 
 
 def test_value_net_output_lands_in_the_new_nodes_lower_bounds(checkpoint):
+    """(Under the trivial upper bound: the three-epoch net's value may exceed the goal bound, and
+    such a value is overruled by the rollout, ``test_despot``.)"""
     out, _ = checkpoint
-    planner = make_planner("lets-drive", checkpoint=str(out), trials=3, prior=False)
+    planner = make_planner("lets-drive", checkpoint=str(out), trials=3, prior=False, upper_bound="zero")
     planner.reset(_task())
     planner.act(_obs())
     from letsdrive_plugin.despot.tree import BeliefNode
@@ -195,12 +197,13 @@ def test_value_net_output_lands_in_the_new_nodes_lower_bounds(checkpoint):
 
 def test_value_depth_leaves_the_shallower_nodes_to_rollouts(checkpoint):
     """With ``value_depth=2`` the root and the depth-1 nodes take the default policy's
-    rollouts (as the prior-only planner's root does), deeper ones the net's value."""
+    rollouts (as the prior-only planner's root does), deeper ones the net's value (under the
+    trivial upper bound, which never overrules it)."""
     out, _ = checkpoint
     from letsdrive_plugin.despot.tree import BeliefNode
 
     def search(**options):
-        planner = make_planner("lets-drive", checkpoint=str(out), trials=6, **options)
+        planner = make_planner("lets-drive", checkpoint=str(out), trials=6, upper_bound="zero", **options)
         planner.reset(_task())
         planner.act(_obs())
         return planner, planner.solver.tree
