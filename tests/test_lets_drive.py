@@ -185,7 +185,7 @@ def test_value_net_output_lands_in_the_new_nodes_lower_bounds(checkpoint):
     """(Under the trivial upper bound: the three-epoch net's value may exceed the goal bound, and
     such a value is overruled by the rollout, ``test_despot``.)"""
     out, _ = checkpoint
-    planner = make_planner("lets-drive", checkpoint=str(out), trials=3, prior=False, upper_bound="zero")
+    planner = make_planner("lets-drive", checkpoint=str(out), trials=3, prior=False, upper_bound="zero", value_depth=0)
     planner.reset(_task())
     planner.act(_obs())
     from letsdrive_plugin.despot.tree import BeliefNode
@@ -316,3 +316,16 @@ def test_ego_augmentation_only_mirrors():
     kept = torch.tensor([torch.equal(x, y) for x, y in zip(images, out)])
     assert bool((mirrored ^ kept).all()) and 0 < int(mirrored.sum()) < 64
     assert torch.equal(classes[mirrored], 13 - steer[mirrored]) and torch.equal(classes[kept], steer[kept])
+
+
+def test_near_the_goal_a_joint_planner_takes_only_the_searchs_acceleration():
+    """``goal_follow``: within that many metres of the goal the steering is the path's pure
+    pursuit and the acceleration the search's (the RSS code's LeTS-Drive: 10 m; default off)."""
+    assert make_planner("joint-pomdp").config.goal_follow == 0.0
+    commands = {}
+    for follow in (0.0, 1e3):
+        planner = make_planner("joint-pomdp", trials=5, goal_follow=follow)
+        planner.reset(_task())
+        commands[follow] = planner.act(_obs())
+    along = planner._path_steer(_obs().car, planner.intended.path, planner.intended.index)
+    assert commands[1e3].steer == along and commands[1e3].accel == commands[0.0].accel

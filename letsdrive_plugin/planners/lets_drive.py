@@ -8,9 +8,14 @@ and LeTS-Drive-Imitation, the policy net alone.
   policy is the PUCT prior (c = 2, the RSS code's form with scenario-weighted counts) and the
   value (x 10) each new node's lower bound and default value, with the prior's best action as
   its default move (eq. 6); the root action is the best lower bound plus the RSS code's visit
-  tie-break 0.5 sqrt(N_a / N).  ``prior=False`` / ``value=False`` switch either part off;
+  tie-break 0.5 sqrt(N_a / N).  The RSS code also steers along the path within 10 m of the goal
+  (``goal_follow=10``, any joint planner; off by default until measured).  ``prior=False`` / ``value=False`` switch either part off;
   ``value_depth=d`` gives the value only to nodes at depth >= d and the default policy's
   rollouts to those above (the authors' later code queries it at the depth-5 frontier only).
+  The default is d = 2 (the root and its children roll out), not the paper's 0 (every new
+  node): the value net learned from collision-free drives cannot see a crash a step ahead,
+  and on both map sets the search with rollouts near the root collides far less
+  (BENCHMARKS.md, Tables I and II).
 - ``lets-drive-imitation``: at 3 Hz, the policy net's most likely steering bin (its centre
   angle) and acceleration, on the same Hybrid A* path input.
 
@@ -44,7 +49,7 @@ class NetGuidance:
     per expansion, over all of its new nodes (``calls`` counts them)."""
 
     def __init__(self, net: NetRunner, raster: HistoryRaster, n_peds: int, prior: bool = True, value: bool = True,
-                 value_depth: int = 0):
+                 value_depth: int = 2):
         self.net, self.raster, self.n_peds = net, raster, n_peds
         self.use_prior, self.use_value, self.value_depth = prior, value, value_depth
         self.calls = 0
@@ -124,7 +129,7 @@ class LetsDrive(POMDPPlanner):
     ``value_depth`` is the shallowest depth whose new nodes take the value net's bound."""
 
     def __init__(self, config: POMDPPlannerConfig, checkpoint: str | None = None, prior: bool = True,
-                 value: bool = True, value_depth: int = 0):
+                 value: bool = True, value_depth: int = 2):
         super().__init__(True, config)
         if int(value_depth) != value_depth or value_depth < 0:
             raise ValueError(f"value_depth must be a non-negative integer, got {value_depth!r}")
@@ -182,7 +187,7 @@ class LetsDriveImitation(Planner):
         return self.intended.remaining()
 
 
-def lets_drive(checkpoint: str | None = None, prior: bool = True, value: bool = True, value_depth: int = 0,
+def lets_drive(checkpoint: str | None = None, prior: bool = True, value: bool = True, value_depth: int = 2,
                **options) -> LetsDrive:
     planner = LetsDrive(POMDPPlannerConfig.from_flat(GUIDED_SEARCH, **options), checkpoint, prior, value, value_depth)
     planner.name = "lets-drive" if prior and value else ("lets-drive-prior" if prior else "lets-drive-value")

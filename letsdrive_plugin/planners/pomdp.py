@@ -38,13 +38,17 @@ class POMDPPlannerConfig:
     """search: the DESPOT settings (``trials`` there makes decisions reproducible).  rate_hz:
     decisions per second.  replan_offset: m off the path that triggers a new Hybrid A*
     search.  motion_model: "porca" or "goal" inside the tree.  upper_bound: the new nodes'
-    upper bound, "goal" or "zero" (:class:`~letsdrive_plugin.driving.params.ModelParams`)."""
+    upper bound, "goal" or "zero" (:class:`~letsdrive_plugin.driving.params.ModelParams`).
+    goal_follow: m from the goal point within which a joint-action planner steers along the
+    path and takes only its acceleration from the search (the authors' RSS LeTS-Drive: 10 m;
+    0: never)."""
 
     search: DespotConfig = DRIVING_SEARCH
     rate_hz: float = 3.0
     replan_offset: float = 3.0
     motion_model: str = "porca"
     upper_bound: str = "goal"
+    goal_follow: float = 0.0
 
     def __post_init__(self):
         ModelParams(motion_model=self.motion_model, upper_bound=self.upper_bound)  # a bad name fails here, not mid-drive
@@ -100,10 +104,17 @@ class POMDPPlanner(Planner):
                        "model_s": s.time_model, "bounds_s": s.time_bounds, "tree_s": s.time_tree}
         veh = self.task.vehicle
         if self.joint:
-            return Command(*joint_command(result.action, veh))
+            steer, accel = joint_command(result.action, veh)
+            if np.hypot(car[0] - self.task.goal[0], car[1] - self.task.goal[1]) >= self.config.goal_follow:
+                return Command(steer, accel)
+            return Command(self._path_steer(car, path, idx), accel)
+        return Command(self._path_steer(car, path, idx), acceleration(result.action, veh))
+
+    def _path_steer(self, car: np.ndarray, path: np.ndarray, idx: int) -> float:
+        """Pure pursuit along the intended path (the expert's steering)."""
         _, tx, ty = path_target(path, car[0], car[1], idx, self.params.lookahead)
-        steer = pursuit_steer(car[0], car[1], car[2], tx, ty, veh.wheelbase, veh.max_steer)
-        return Command(float(steer), acceleration(result.action, veh))
+        return float(pursuit_steer(car[0], car[1], car[2], tx, ty, self.task.vehicle.wheelbase,
+                                   self.task.vehicle.max_steer))
 
     def intended_path(self) -> np.ndarray | None:
         return None if self.intended.path is None else self.intended.remaining()

@@ -42,7 +42,7 @@ def add_batch_arguments(p: argparse.ArgumentParser) -> None:
                    help="the networks' checkpoint for the LeTS-Drive planners (default: the shipped one)")
     p.add_argument("--value-depth", type=int, default=None, metavar="D",
                    help="lets-drive / lets-drive-value: the value net bounds new nodes at depth >= D only, rollouts "
-                        "above (default 0: every node)")
+                        "above (default 2; 0: every node, as the paper)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     p.add_argument("--executor", default="local",
                    help="local (worker processes here), ray (a local Ray started on demand), or an existing "

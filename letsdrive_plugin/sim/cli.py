@@ -33,7 +33,7 @@ def drive_parser() -> ArgumentParser:
                    help="LeTS-Drive planners: the networks' checkpoint (default: the shipped one)")
     p.add_argument("--value-depth", type=int, default=None, metavar="D",
                    help="lets-drive / lets-drive-value: the value net bounds new nodes at depth >= D only, rollouts "
-                        "above (default 0: every node)")
+                        "above (default 2; 0: every node, as the paper)")
     p.add_argument("--render", default=None, metavar="FILE", help="write an animation (.gif or .mp4)")
     p.add_argument("--fps", type=float, default=10.0, help="animation frames per second")
     p.add_argument("--fcd", default=None, metavar="FILE",
