@@ -329,3 +329,6 @@ def test_near_the_goal_a_joint_planner_takes_only_the_searchs_acceleration():
         commands[follow] = planner.act(_obs())
     along = planner._path_steer(_obs().car, planner.intended.path, planner.intended.index)
     assert commands[1e3].steer == along and commands[1e3].accel == commands[0.0].accel
+    for bad in ("near", -1.0):
+        with pytest.raises(UserError, match="goal_follow must be a distance"):
+            make_planner("joint-pomdp", goal_follow=bad)

@@ -52,6 +52,8 @@ class POMDPPlannerConfig:
 
     def __post_init__(self):
         ModelParams(motion_model=self.motion_model, upper_bound=self.upper_bound)  # a bad name fails here, not mid-drive
+        if isinstance(self.goal_follow, bool) or not isinstance(self.goal_follow, (int, float)) or self.goal_follow < 0:
+            raise ValueError(f"goal_follow must be a distance >= 0 m, got {self.goal_follow!r}")
 
     @classmethod
     def from_flat(cls, base: DespotConfig = DRIVING_SEARCH, **options) -> "POMDPPlannerConfig":
