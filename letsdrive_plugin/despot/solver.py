@@ -189,19 +189,25 @@ class Despot:
         return self._rollout(states, scenarios, depth, cfg.max_policy_sim_len), int(action), None
 
     def _default_moves(self, nodes: range, states: np.ndarray, scenarios: np.ndarray, cuts: np.ndarray,
-                       twins: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+                       twins: np.ndarray, need: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """(n,) weighted values (undiscounted to the nodes) and (n,) actions of the default
         policy at new nodes, whose particles are ``cuts[i]:cuts[i + 1]`` of ``states`` and
         ``scenarios``: a closed-form bound is evaluated for all of them in one call.
         ``twins[i]`` is an earlier node with the same particles as node i (or i): its rollout
-        is node i's.  A node with a rollout trace record takes the record's value."""
+        is node i's.  A node with a rollout trace record takes the record's value.  ``need``
+        (n,) bool: roll out only those nodes (and their twins); the others' entries are unset."""
         k, traces = self.config.scenarios, self.tree.traces
         if type(self.model).default_action is POMDP.default_action:  # no rollout policy
             values, action = self.model.lower_bound(states)
             return np.add.reduceat(values, cuts[:-1]) / k, np.full(len(nodes), int(action))
         out_v, out_a = np.empty(len(nodes)), np.empty(len(nodes), np.int64)
         depth = int(self.tree.bi[nodes.start, DEPTH])  # new nodes are all one level below the expanded one
+        if need is not None:
+            need = need.copy()
+            need[twins[need]] = True  # a twin's move is its first node's
         for i, (node, j, lo, hi) in enumerate(zip(nodes, twins.tolist(), cuts.tolist(), cuts[1:].tolist())):
+            if need is not None and not need[i]:
+                continue
             if j != i:
                 out_v[i], out_a[i] = out_v[j], out_a[j]
                 if nodes[j] in traces:
@@ -231,11 +237,11 @@ class Despot:
             values, actions = np.asarray(guided[0], float) * tree.bf[rows, WEIGHT], np.array(guided[1], np.int64)
             # A learned value above the node's upper bound is no lower bound: believed, it would
             # close the node (and, at the root, end the search) on the net's error alone.
-            over = np.flatnonzero(values > uppers)
-            if len(over):
-                fallback = self._default_moves(nodes, states, scenarios, cuts, twins)
+            over = values > uppers
+            if over.any():
+                fallback = self._default_moves(nodes, states, scenarios, cuts, twins, need=over)
                 values[over], actions[over] = fallback[0][over], fallback[1][over]
-                self.stats.overruled += len(over)
+                self.stats.overruled += int(over.sum())
         else:
             values, actions = self._default_moves(nodes, states, scenarios, cuts, twins)
         set_bounds(tree.bf, tree.bi, nodes.start, self.discounts, values, np.asarray(actions, np.int64), uppers, lam,
