@@ -406,10 +406,11 @@ class HistoryRaster:
         """(B or 1, S, S) static channels of the windows ``frames`` (B, 7)."""
         if self.layout.anchor == "world":
             return self.static[None]
-        size, (x0, y1, inv) = self.layout.size, self.layout.frame
-        out = np.empty((len(frames), size, size))
-        _resample(out, *self._world, frames, np.array([x0, y1, self.layout.fine / inv / size,
-                                                        0.5 / (1 << self.layout.levels)]))
+        layout = self.layout
+        x0, y1, _ = layout.frame
+        out = np.empty((len(frames), layout.size, layout.size))
+        window = np.array([x0, y1, layout.extent / layout.size, 0.5 / (1 << layout.levels)])
+        _resample(out, *self._world, frames, window)
         return out
 
     def outline(self, car: np.ndarray) -> np.ndarray:

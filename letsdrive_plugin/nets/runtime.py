@@ -98,8 +98,8 @@ class NetRunner:
 
 def load_runner(folder: str | Path | None = None, layout: HistoryLayout | None = None) -> tuple[NetRunner, dict]:
     """The runner and manifest of a checkpoint folder (default: the shipped one), checked
-    against ``layout`` (default: its own, :func:`checkpoint_layout`): its ``model.onnx`` if that was exported from its ``model.pt``, else
-    ``model.pt`` exported now."""
+    against ``layout`` (default: its own, :func:`checkpoint_layout`): its ``model.onnx`` if that
+    was exported from its ``model.pt``, else ``model.pt`` exported now."""
     folder, manifest = read_manifest(folder, layout)
     where = f"checkpoint {folder}"
     onnx = folder / "model.onnx"

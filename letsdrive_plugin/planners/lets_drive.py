@@ -9,7 +9,8 @@ and LeTS-Drive-Imitation, the policy net alone.
   value (x 10) each new node's lower bound and default value, with the prior's best action as
   its default move (eq. 6); the root action is the best lower bound plus the RSS code's visit
   tie-break 0.5 sqrt(N_a / N).  The RSS code also steers along the path within 10 m of the goal
-  (``goal_follow=10``, any joint planner; off by default until measured).  ``prior=False`` / ``value=False`` switch either part off;
+  (``goal_follow=10``, any joint planner; off by default until measured).  ``prior=False`` /
+  ``value=False`` switch either part off;
   ``value_depth=d`` gives the value only to nodes at depth >= d and the default policy's
   rollouts to those above (the authors' later code queries it at the depth-5 frontier only).
   The default is d = 2 (the root and its children roll out), not the paper's 0 (every new
@@ -42,6 +43,7 @@ from .base import Command, Observation, Planner, Task
 from .pomdp import JOINT_SEARCH, POMDPPlanner, POMDPPlannerConfig
 
 GUIDED_SEARCH = replace(JOINT_SEARCH, puct=2.0, puct_form="numerator", visit_bonus=0.5)
+VALUE_DEPTH = 2  # the shallowest depth whose new nodes take the value net's bound (module docstring)
 
 
 class NetGuidance:
@@ -49,7 +51,7 @@ class NetGuidance:
     per expansion, over all of its new nodes (``calls`` counts them)."""
 
     def __init__(self, net: NetRunner, raster: HistoryRaster, n_peds: int, prior: bool = True, value: bool = True,
-                 value_depth: int = 2):
+                 value_depth: int = VALUE_DEPTH):
         self.net, self.raster, self.n_peds = net, raster, n_peds
         self.use_prior, self.use_value, self.value_depth = prior, value, value_depth
         self.calls = 0
@@ -129,7 +131,7 @@ class LetsDrive(POMDPPlanner):
     ``value_depth`` is the shallowest depth whose new nodes take the value net's bound."""
 
     def __init__(self, config: POMDPPlannerConfig, checkpoint: str | None = None, prior: bool = True,
-                 value: bool = True, value_depth: int = 2):
+                 value: bool = True, value_depth: int = VALUE_DEPTH):
         super().__init__(True, config)
         if int(value_depth) != value_depth or value_depth < 0:
             raise ValueError(f"value_depth must be a non-negative integer, got {value_depth!r}")
@@ -187,7 +189,7 @@ class LetsDriveImitation(Planner):
         return self.intended.remaining()
 
 
-def lets_drive(checkpoint: str | None = None, prior: bool = True, value: bool = True, value_depth: int = 2,
+def lets_drive(checkpoint: str | None = None, prior: bool = True, value: bool = True, value_depth: int = VALUE_DEPTH,
                **options) -> LetsDrive:
     planner = LetsDrive(POMDPPlannerConfig.from_flat(GUIDED_SEARCH, **options), checkpoint, prior, value, value_depth)
     planner.name = "lets-drive" if prior and value else ("lets-drive-prior" if prior else "lets-drive-value")
