@@ -272,3 +272,37 @@ def test_one_call_steps_every_action_exactly_as_stepping_each(joint, motion):
     each = [m.step(states, a, randoms) for a in range(m.n_actions)]
     for part, separately in zip(together, zip(*each)):
         assert np.array_equal(part, np.stack(separately))
+
+
+def test_the_intended_path_is_replanned_once_the_car_cannot_reach_it_driving_forward():
+    intended = IntendedPath(SC, VEH, np.array(SC.ego_goals[1]))  # east arm to north arm: a right turn
+    intended.update(np.array([*SC.ego_starts[0], 0.0]))
+    path = intended.path
+    for pose in path[:-1]:  # on the path, even through its tightest bend: kept
+        intended.update(np.array([*pose, 0.5]))
+        assert intended.path is path
+    # Past the turn, heading on west within the old replanning offset: the bend is behind the car.
+    car = np.array([1.5, 2.0, math.pi, 0.0])
+    assert np.min(np.hypot(*(path[:, :2] - car[:2]).T)) < intended.replan_offset
+    assert intended.update(car) == 0 and intended.path is not path
+    assert np.allclose(intended.path[0], car[:3])
+
+
+def test_a_pose_with_no_path_is_not_searched_again_until_the_car_moves(monkeypatch):
+    import letsdrive_plugin.driving.intended_path as ip
+
+    intended = IntendedPath(SC, VEH, np.array(SC.ego_goals[1]))
+    intended.update(np.array([*SC.ego_starts[0], 0.0]))
+    path, calls = intended.path, []
+
+    def no_path(*args):
+        calls.append(args[1])
+        raise NoPathError("boxed in")
+
+    monkeypatch.setattr(ip, "plan_path", no_path)
+    car = np.array([1.5, 2.0, math.pi, 0.0])
+    for _ in range(3):
+        intended.update(car)
+    assert len(calls) == 1 and intended.path is path  # the old path kept, searched once
+    intended.update(car + [0.0, 0.5, 0.0, 0.0])
+    assert len(calls) == 2

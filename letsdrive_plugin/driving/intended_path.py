@@ -1,6 +1,6 @@
 """The car's intended path I (paper §IV-B): a Hybrid A* path to the goal, tracked from the
-car's nearest point ahead and replanned when the car strays from it — or a given reference
-path (a SUMO route's lanes), followed as it is.
+car's nearest point ahead and replanned when the car strays from it or can no longer reach it
+driving forward — or a given reference path (a SUMO route's lanes), followed as it is.
 
 The POMDP planners steer along it, and the history images draw what is left of it.
 """
@@ -20,31 +20,53 @@ from .hybrid_astar import NoPathError, plan_path
 class IntendedPath:
     """path: (P, 3) x, y, yaw (m, rad); index: the car's nearest point on it (only moves on,
     until a replan).  replan_offset: m off the path that triggers a new Hybrid A* search.
-    reference: (P, 3) a path to follow instead; it is never replanned."""
+    lookahead: m, the pure-pursuit target's distance; once the car is ``drift`` m off the path
+    and that target lies behind its rear axle or inside its tightest turning circle, the path is
+    replanned too.  reference: (P, 3) a path to follow instead; it is never replanned."""
 
     def __init__(self, scenario: Scenario, vehicle: VehicleParams, goal: np.ndarray, replan_offset: float = 3.0,
-                 reference: np.ndarray | None = None):
+                 reference: np.ndarray | None = None, lookahead: float = 3.0, drift: float = 0.5):
         self.scenario, self.vehicle, self.goal, self.replan_offset = scenario, vehicle, goal, replan_offset
+        self.lookahead, self.drift = lookahead, drift
         self.reference = None if reference is None else np.ascontiguousarray(reference, float)
         self.path: np.ndarray | None = self.reference
         self.index = 0
+        self._no_path_from: np.ndarray | None = None  # the pose of the last failed search
 
-    def _replan(self, car: np.ndarray) -> None:
+    def _replan(self, car: np.ndarray) -> bool:
+        """A new path from the car's pose; False (the old path kept) if there is none."""
         try:
             self.path = plan_path(self.scenario, tuple(car[:3]), tuple(self.goal), self.vehicle)
         except NoPathError:
-            if self.path is None:  # nothing better: head straight for the goal
-                self.path = np.linspace([car[0], car[1], car[2]], [*self.goal, car[2]], 40)
+            self._no_path_from = np.array(car[:3], float)
+            if self.path is not None:
+                return False
+            self.path = np.linspace([car[0], car[1], car[2]], [*self.goal, car[2]], 40)  # head for the goal
         self.index = 0
+        return True
+
+    def _reachable(self, car: np.ndarray, tx: float, ty: float) -> bool:
+        """Whether driving forward can take the car (x, y, yaw) to (tx, ty): ahead of its rear
+        axle and outside both circles it turns on at full steering lock."""
+        c, s = math.cos(car[2]), math.sin(car[2])
+        lon, lat = c * (tx - car[0]) + s * (ty - car[1]), -s * (tx - car[0]) + c * (ty - car[1])
+        radius = self.vehicle.wheelbase / math.tan(self.vehicle.max_steer)
+        return lon > 0.0 and lon * lon + (abs(lat) - radius) ** 2 >= radius * radius
+
+    def _moved_since_failure(self, car: np.ndarray) -> bool:
+        # A search that found nothing from (nearly) this pose would find nothing again.
+        f = self._no_path_from
+        return f is None or math.hypot(car[0] - f[0], car[1] - f[1]) > 0.2 or abs(
+            math.remainder(car[2] - f[2], 2 * math.pi)) > math.radians(5.0)
 
     def update(self, car: np.ndarray) -> int:
         """Follow the car (x, y, yaw, ...) to its nearest path point; returns that index."""
         if self.path is None:
             self._replan(car)
-        idx, _, _ = path_target(self.path, car[0], car[1], self.index, 0.0)
-        far = math.hypot(self.path[idx, 0] - car[0], self.path[idx, 1] - car[1]) > self.replan_offset
-        if far and self.reference is None:
-            self._replan(car)
+        idx, tx, ty = path_target(self.path, car[0], car[1], self.index, self.lookahead)
+        offset = math.hypot(self.path[idx, 0] - car[0], self.path[idx, 1] - car[1])
+        lost = offset > self.replan_offset or (offset > self.drift and not self._reachable(car, tx, ty))
+        if lost and self.reference is None and self._moved_since_failure(car) and self._replan(car):
             idx = 0
         self.index = idx
         return idx

@@ -80,7 +80,7 @@ class POMDPPlanner(Planner):
         self.solver = Despot(self.model, c.search, self.guidance(task))
         self.belief = CrowdBelief(task.scenario, self.porca, task.vehicle, self.belief_params)
         self.rng = np.random.default_rng(task.seed)
-        self.intended = IntendedPath(task.scenario, task.vehicle, task.goal, c.replan_offset, task.path)
+        self.intended = IntendedPath(task.scenario, task.vehicle, task.goal, c.replan_offset, task.path, self.params.lookahead)
 
     def guidance(self, task: Task) -> Guidance | None:
         """What guides the search (none: plain DESPOT)."""
