@@ -282,8 +282,13 @@ def test_the_intended_path_is_replanned_once_the_car_cannot_reach_it_driving_for
         intended.update(np.array([*pose, 0.5]))
         assert intended.path is path
     # Past the turn, heading on west within the old replanning offset: the bend is behind the car.
+    intended = IntendedPath(SC, VEH, np.array(SC.ego_goals[1]))
+    intended.update(np.array([*SC.ego_starts[0], 0.0]))
+    path = intended.path
+    before_turn = int(np.argmin(np.hypot(*(path[:, :2] - [4.8, 2.3]).T)))
+    intended.update(np.array([*path[before_turn], 1.0]))
     car = np.array([1.5, 2.0, math.pi, 0.0])
-    assert np.min(np.hypot(*(path[:, :2] - car[:2]).T)) < intended.replan_offset
+    assert intended.drift < np.min(np.hypot(*(path[before_turn:, :2] - car[:2]).T)) < intended.replan_offset
     assert intended.update(car) == 0 and intended.path is not path
     assert np.allclose(intended.path[0], car[:3])
 
