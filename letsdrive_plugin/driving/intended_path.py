@@ -12,8 +12,8 @@ import numpy as np
 
 from sumo_scenarios import Scenario
 
-from ..physics.pursuit import path_target
-from ..physics.vehicle import VehicleParams
+from ..physics.pursuit import path_target, pursuit_steer
+from ..physics.vehicle import VehicleParams, wrap_angle
 from .hybrid_astar import NoPathError, plan_path
 
 
@@ -47,17 +47,16 @@ class IntendedPath:
 
     def _reachable(self, car: np.ndarray, tx: float, ty: float) -> bool:
         """Whether driving forward can take the car (x, y, yaw) to (tx, ty): ahead of its rear
-        axle and outside both circles it turns on at full steering lock."""
-        c, s = math.cos(car[2]), math.sin(car[2])
-        lon, lat = c * (tx - car[0]) + s * (ty - car[1]), -s * (tx - car[0]) + c * (ty - car[1])
-        radius = self.vehicle.wheelbase / math.tan(self.vehicle.max_steer)
-        return lon > 0.0 and lon * lon + (abs(lat) - radius) ** 2 >= radius * radius
+        axle and outside both circles it turns on at full steering lock, i.e. on an arc that
+        pure pursuit, unclipped, steers no harder than the lock (behind, it asks for 90°)."""
+        veh = self.vehicle
+        return abs(pursuit_steer(car[0], car[1], car[2], tx, ty, veh.wheelbase, math.pi / 2)) <= veh.max_steer
 
     def _moved_since_failure(self, car: np.ndarray) -> bool:
         # A search that found nothing from (nearly) this pose would find nothing again.
         f = self._no_path_from
         return f is None or math.hypot(car[0] - f[0], car[1] - f[1]) > 0.2 or abs(
-            math.remainder(car[2] - f[2], 2 * math.pi)) > math.radians(5.0)
+            wrap_angle(car[2] - f[2])) > math.radians(5.0)
 
     def update(self, car: np.ndarray) -> int:
         """Follow the car (x, y, yaw, ...) to its nearest path point; returns that index."""
