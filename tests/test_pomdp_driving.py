@@ -274,17 +274,20 @@ def test_one_call_steps_every_action_exactly_as_stepping_each(joint, motion):
         assert np.array_equal(part, np.stack(separately))
 
 
-def test_the_intended_path_is_replanned_once_the_car_cannot_reach_it_driving_forward():
-    intended = IntendedPath(SC, VEH, np.array(SC.ego_goals[1]))  # east arm to north arm: a right turn
+def right_turn() -> tuple[IntendedPath, np.ndarray]:
+    """A fresh intended path from the east arm to the north arm (a right turn), and its path."""
+    intended = IntendedPath(SC, VEH, np.array(SC.ego_goals[1]))
     intended.update(np.array([*SC.ego_starts[0], 0.0]))
-    path = intended.path
+    return intended, intended.path
+
+
+def test_the_intended_path_is_replanned_once_the_car_cannot_reach_it_driving_forward():
+    intended, path = right_turn()
     for pose in path[:-1]:  # on the path, even through its tightest bend: kept
         intended.update(np.array([*pose, 0.5]))
         assert intended.path is path
     # Past the turn, heading on west within the old replanning offset: the bend is behind the car.
-    intended = IntendedPath(SC, VEH, np.array(SC.ego_goals[1]))
-    intended.update(np.array([*SC.ego_starts[0], 0.0]))
-    path = intended.path
+    intended, path = right_turn()
     before_turn = int(np.argmin(np.hypot(*(path[:, :2] - [4.8, 2.3]).T)))
     intended.update(np.array([*path[before_turn], 1.0]))
     car = np.array([1.5, 2.0, math.pi, 0.0])
@@ -296,9 +299,7 @@ def test_the_intended_path_is_replanned_once_the_car_cannot_reach_it_driving_for
 def test_a_pose_with_no_path_is_not_searched_again_until_the_car_moves(monkeypatch):
     import letsdrive_plugin.driving.intended_path as ip
 
-    intended = IntendedPath(SC, VEH, np.array(SC.ego_goals[1]))
-    intended.update(np.array([*SC.ego_starts[0], 0.0]))
-    path, calls = intended.path, []
+    (intended, path), calls = right_turn(), []
 
     def no_path(*args):
         calls.append(args[1])
