@@ -280,3 +280,19 @@ def test_initial_belief_is_shuffled_before_resampling():
     drawn = belief.sample(500, np.random.default_rng(1))
     assert len(np.unique(drawn, axis=0)) > 350
     assert sorted(map(tuple, belief.initial)) == sorted(map(tuple, m.initial_particles()))
+
+
+@pytest.mark.parametrize("visit_bonus", [0.0, 0.5])
+def test_a_shield_limits_the_final_choice_but_not_the_search(visit_bonus):
+    """With the tiger surely on the left, opening the right door is best; forbidden it, the
+    best allowed action; with nothing of the root's allowed, the unshielded choice."""
+    parts = tiger_particles(0.99, 500)
+    config = DespotConfig(scenarios=500, trials=200, visit_bonus=visit_bonus)
+    free = Despot(Tiger(), config).search(parts, np.random.default_rng(0))
+    assert free.action == OPEN_RIGHT
+    no_right = np.array([a != OPEN_RIGHT for a in range(3)])
+    shielded = Despot(Tiger(), config).search(parts, np.random.default_rng(0), no_right)
+    assert shielded.action == LISTEN and shielded.stats.trials == free.stats.trials
+    assert shielded.root.lower == free.root.lower  # the same tree: the shield only picks from it
+    nothing = Despot(Tiger(), config).search(parts, np.random.default_rng(0), np.zeros(3, bool))
+    assert nothing.action == free.action

@@ -312,9 +312,12 @@ class Despot:
             resume = True
 
     # ---- the search -----------------------------------------------------------------------
-    def search(self, particles: np.ndarray, rng: np.random.Generator) -> SearchResult:
+    def search(self, particles: np.ndarray, rng: np.random.Generator,
+               allowed: np.ndarray | None = None) -> SearchResult:
         """Plan from a belief given as K equally weighted particles (K, D) (draw them with the
-        belief's ``sample``); ``rng`` fills the scenarios' random streams."""
+        belief's ``sample``); ``rng`` fills the scenarios' random streams.  ``allowed`` (A,)
+        bool: the actions the final choice may take (a shield; the search itself sees them
+        all); where none of the root's bounded actions is allowed, any may be taken."""
         cfg, n_actions = self.config, self.model.n_actions
         wall0, cpu0 = time.perf_counter(), time.process_time()
         self.stats = SearchStats()
@@ -345,12 +348,16 @@ class Despot:
             depths.append(self._trial())
         update_belief(tree.bf, tree.bi, tree.qf, 0, n_actions)
         root = BeliefNode(tree, 0)
-        action = root.default_action
-        if root.children and cfg.visit_bonus > 0:
+        action, children = root.default_action, root.children
+        if allowed is not None and any(allowed[q.action] for q in children):
+            children = [q for q in children if allowed[q.action]]
+            if not allowed[action]:
+                action = max(children, key=lambda q: q.lower).action
+        if children and cfg.visit_bonus > 0:
             visits = max(root.visits, 1)
-            action = max(root.children, key=lambda q: q.lower + cfg.visit_bonus * np.sqrt(q.visits / visits)).action
-        elif root.children:
-            best = max(root.children, key=lambda q: q.lower)
+            action = max(children, key=lambda q: q.lower + cfg.visit_bonus * np.sqrt(q.visits / visits)).action
+        elif children:
+            best = max(children, key=lambda q: q.lower)
             if best.lower >= root.default_value:
                 action = best.action
         s = self.stats
