@@ -164,8 +164,8 @@ def test_a_batch_of_node_images_is_each_node_drawn_alone(checkpoint):
     deep = [i for i in range(tree.n_beliefs) if tree.bi[i, 0] >= 2 and tree.bf[i, 0] > -np.inf][:6]
     nodes = [BeliefNode(tree, 0)] + [BeliefNode(tree, i) for i in deep]
     assert len(nodes) > 3
-    batch, speeds = nets.images(nodes)
-    assert np.array_equal(speeds, [node.states[0, CAR_V] for node in nodes])  # each node's first scenario's speed
+    batch, states = nets.images(nodes)
+    assert np.array_equal(states[:, CAR_V], [node.states[0, CAR_V] for node in nodes])  # each node's first scenario
     for node, image in zip(nodes, batch):
         s, rows, b = node.scenarios[0], [], node
         while b is not None and len(rows) < 4:
@@ -191,8 +191,17 @@ def test_value_net_output_lands_in_the_new_nodes_lower_bounds(checkpoint):
     from letsdrive_plugin.despot.tree import BeliefNode
 
     root = BeliefNode(planner.solver.tree, 0)
-    value = float(planner.nets.net(*planner.nets.images([root]))[2][0]) * 10.0
+    value = _net_value(planner, [root])
     assert root.weight == pytest.approx(1.0) and root.default_value == pytest.approx(value, rel=1e-5)
+
+
+def _net_value(planner, nodes) -> float:
+    """The first node's learned value as the search books it: the value head x 10, plus the
+    detour its car's pose adds to progress along the path."""
+    from letsdrive_plugin.driving.layout import CAR_V
+
+    images, states = planner.nets.images(nodes)
+    return float(planner.nets.net(images, states[:, CAR_V])[2][0]) * 10.0 + float(planner.model.detour(states)[0])
 
 
 def test_value_depth_leaves_the_shallower_nodes_to_rollouts(checkpoint):
@@ -211,11 +220,11 @@ def test_value_depth_leaves_the_shallower_nodes_to_rollouts(checkpoint):
     _, rolled = search(value=False)
     gated, tree = search(value_depth=2)
     root = BeliefNode(tree, 0)
-    net_root = float(gated.nets.net(*gated.nets.images([root]))[2][0]) * 10.0
+    net_root = _net_value(gated, [root])
     assert root.default_value == BeliefNode(rolled, 0).default_value != pytest.approx(net_root, rel=1e-5)
     deep = [BeliefNode(tree, i) for i in range(tree.n_beliefs) if tree.bi[i, 0] == 2 and tree.bf[i, 0] > -np.inf][:1]
     assert deep  # a bounded depth-2 node took the net's value (x 10, times its weight) as its default value
-    value = float(gated.nets.net(*gated.nets.images(deep))[2][0]) * 10.0
+    value = _net_value(gated, deep)
     assert deep[0].default_value == pytest.approx(value * deep[0].weight, rel=1e-5)
     with pytest.raises(UserError, match="value_depth"):
         make_planner("lets-drive", checkpoint=str(out), value_depth=-1)

@@ -24,10 +24,11 @@ from ..despot.model import POMDP
 from ..physics.porca import PorcaParams
 from ..physics.vehicle import VehicleParams
 from .actions import DEC, N_JOINT, N_STEER
+from .drive_distance import NO_FIELD, DriveDistance, solved_field
 from .goal import goal_gap
 from .layout import CAR_X, CAR_Y
 from .params import ModelParams, pack
-from .policy import braking_bound, rollouts, smart_action
+from .policy import braking_bound, detours, rollouts, smart_action
 from .rewards import Rewards
 from .transition import Context, step_all, step_every_action
 
@@ -53,13 +54,21 @@ class CrowdDrivingPOMDP(POMDP):
         """path (P, 3) intended path; goal (2,); ped_dirs (n_peds, G, 2) unit walking
         directions of each state pedestrian toward each goal; goal_heading: rad, the direction
         the car leaves its goal along (:mod:`.goal`; None: the path's final heading)."""
-        sc = self.scenario
+        sc, p = self.scenario, self.params
         path = np.ascontiguousarray(path, float)
         heading = float(path[-1, 2] if goal_heading is None else goal_heading)
-        self.ctx = Context(bool(self.joint), self.params.motion_model == "porca", int(self.params.n_peds),
-                           int(self.stop_id), path, np.asarray(goal, float), heading,
-                           np.ascontiguousarray(ped_dirs, float), self.prm, self.porca_cfg, *self.discs,
-                           sc.obstacles, sc.grid)
+        goal = np.asarray(goal, float)
+        field = NO_FIELD if p.leaf_distance == "path" else self.drive_field(goal, heading)
+        self.ctx = Context(bool(self.joint), p.motion_model == "porca", int(p.n_peds), int(self.stop_id), path, goal,
+                           heading, np.ascontiguousarray(ped_dirs, float), self.prm, self.porca_cfg, *self.discs,
+                           sc.obstacles, sc.grid, field)
+
+    def drive_field(self, goal: np.ndarray, goal_heading: float) -> DriveDistance:
+        """The forward drive distance to ``goal`` left along ``goal_heading`` (rad) for the
+        search's collision box (:mod:`.drive_distance`; solved once per map and goal)."""
+        p = self.params
+        return solved_field(self.scenario, goal, goal_heading, p.goal_tolerance, self.vehicle,
+                            (p.front, p.rear, p.half_width))
 
     @property
     def path(self) -> np.ndarray:
@@ -89,8 +98,13 @@ class CrowdDrivingPOMDP(POMDP):
         return self.rewards.time * (1.0 - self.discount ** n) / (1.0 - self.discount)
 
     def lower_bound(self, states):
-        values = np.array([braking_bound(row, self.params.n_peds, self.path, self.prm) for row in states])
+        values = np.array([braking_bound(row, self.params.n_peds, self.path, self.ctx.field, self.prm) for row in states])
         return values, (DEC if not self.joint else (N_STEER // 2) * 3 + DEC)
+
+    def detour(self, states: np.ndarray) -> np.ndarray:
+        """(K,) what valuing the states' progress along the path misses (<= 0): the longer
+        forward drive round the buildings (:func:`.policy.detours`; 0 with leaf_distance="path")."""
+        return detours(np.ascontiguousarray(states), self.path, self.ctx.field, self.prm)
 
     def default_action(self, states, weights):
         return int(smart_action(states[0], self.params.n_peds, self.joint, self.path, self.prm))

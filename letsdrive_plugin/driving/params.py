@@ -16,6 +16,7 @@ from .rewards import Rewards
 
 MOTION_MODELS = ("goal", "porca")
 UPPER_BOUNDS = ("goal", "zero")
+LEAF_DISTANCES = ("path", "drive")
 
 
 @dataclass(frozen=True)
@@ -36,7 +37,10 @@ class ModelParams:
     froze the car in our crowds).  motion_model: "porca" (default: on 4 drives 4 successes against 2 for "goal",
     whose pedestrians never yield to the car) or "goal".  upper_bound: "goal" (the time penalty
     of the straight-line distance to the goal region at full speed) or "zero" (the largest
-    reward, the authors' RSS code's trivial bound, which never meets a learned value)."""
+    reward, the authors' RSS code's trivial bound, which never meets a learned value).
+    leaf_distance: the progress left at a leaf, "path" (the intended path from the car's
+    nearest point on it) or "drive" (that, or the shortest forward drive around the buildings
+    where longer: :mod:`.drive_distance`)."""
 
     dt: float = 0.3
     n_peds: int = 20
@@ -54,12 +58,15 @@ class ModelParams:
     slow_dist: float = 2.0
     motion_model: str = "porca"
     upper_bound: str = "goal"
+    leaf_distance: str = "path"
 
     def __post_init__(self):
         if self.motion_model not in MOTION_MODELS:
             raise ValueError(f"motion_model must be one of {MOTION_MODELS}, got {self.motion_model!r}")
         if self.upper_bound not in UPPER_BOUNDS:
             raise ValueError(f"upper_bound must be one of {UPPER_BOUNDS}, got {self.upper_bound!r}")
+        if self.leaf_distance not in LEAF_DISTANCES:
+            raise ValueError(f"leaf_distance must be one of {LEAF_DISTANCES}, got {self.leaf_distance!r}")
         if not (self.dt > 0 and self.n_peds >= 1 and 0 <= self.speed_noise <= 1):
             raise ValueError("ModelParams: dt > 0, n_peds >= 1, speed_noise in [0, 1]")
 

@@ -1,6 +1,7 @@
 """The search's bounds and default policy on the crowd-driving POMDP (compiled).
 
-- :func:`cost_to_go`: the time penalty of the rest of the intended path at full speed, the
+- :func:`cost_to_go`: the time penalty of the rest of the intended path at full speed, or of
+  the forward drive around the buildings where that is longer (:mod:`.drive_distance`), the
   value of a leaf's remaining progress;
 - :func:`braking_bound`: the analytic lower bound of one particle (after the authors' TRO bound);
 - :func:`smart_action`: the default policy (after the authors' §2.8), and :func:`rollouts`
@@ -14,6 +15,7 @@ import numpy as np
 from numba import njit
 
 from .actions import ACC, CUR, DEC, joint_action, path_steer
+from .drive_distance import drive_distance
 from .layout import (
     CAR_COLS,
     CAR_PATH_INDEX,
@@ -77,19 +79,43 @@ def _steps_penalty(n, reward, gamma):
 
 
 @njit(cache=True)
-def cost_to_go(row, path, prm):
-    """Time penalty of driving the rest of the intended path at full speed (<= 0)."""
+def path_remaining(row, path, prm):
+    """m of the intended path from the car's nearest point on it to the goal region."""
     n = path.shape[0]
-    idx = int(row[CAR_PATH_INDEX])
     if n < 2:
         return 0.0
     spacing = math.hypot(path[1, 0] - path[0, 0], path[1, 1] - path[0, 1])
-    remaining = max((n - 1 - idx) * spacing - prm[K_GOAL_TOL], 0.0)
-    return _steps_penalty(math.ceil(remaining / (prm[K_VMAX] * prm[K_DT])), prm[K_TIME], prm[K_GAMMA])
+    return max((n - 1 - int(row[CAR_PATH_INDEX])) * spacing - prm[K_GOAL_TOL], 0.0)
 
 
 @njit(cache=True)
-def braking_bound(row, n_peds, path, prm):
+def _time_penalty(metres, prm):
+    return _steps_penalty(math.ceil(metres / (prm[K_VMAX] * prm[K_DT])), prm[K_TIME], prm[K_GAMMA])
+
+
+@njit(cache=True)
+def cost_to_go(row, path, field, prm):
+    """Time penalty (<= 0) of driving on at full speed: the rest of the intended path, or, with
+    a solved ``field`` (:class:`.drive_distance.DriveDistance`), the forward drive around the
+    buildings where that is longer (a turn overshot, the car stranded)."""
+    remaining = path_remaining(row, path, prm)
+    if field.dist.size > 0:
+        remaining = max(remaining, drive_distance(field, row[CAR_X], row[CAR_Y], row[CAR_YAW]))
+    return _time_penalty(remaining, prm)
+
+
+@njit(cache=True)
+def detours(states, path, field, prm):
+    """(K,) what the path's progress misses of :func:`cost_to_go` for each particle (<= 0; 0
+    without a field): the value of the longer way round, for leaf values learned along the path."""
+    out = np.empty(states.shape[0])
+    for i in range(states.shape[0]):
+        out[i] = cost_to_go(states[i], path, field, prm) - _time_penalty(path_remaining(states[i], path, prm), prm)
+    return out
+
+
+@njit(cache=True)
+def braking_bound(row, n_peds, path, field, prm):
     """Analytic lower value of one particle (after the authors' TRO bound): brake at full
     deceleration; if the nearest pedestrian ahead, walking head-on, is reached before the car
     stops, crash there; otherwise stop, then drive the rest of the path (:func:`cost_to_go`)."""
@@ -106,7 +132,7 @@ def braking_bound(row, n_peds, path, prm):
     restart = 2  # one step to stand, one to accelerate again
     return (_steps_penalty(stop_steps, prm[K_TIME] + prm[K_ACC], gamma)
             + gamma ** stop_steps * (_steps_penalty(restart, prm[K_TIME] + prm[K_ACC], gamma)
-                                     + gamma ** restart * cost_to_go(row, path, prm)))
+                                     + gamma ** restart * cost_to_go(row, path, field, prm)))
 
 
 @njit(cache=True)
@@ -148,5 +174,5 @@ def rollouts(states, streams, scenarios, depth, horizon, first, ctx):
             if done:
                 break
         if not done:
-            values[i] += disc * braking_bound(row, n_peds, ctx.path, prm)
+            values[i] += disc * braking_bound(row, n_peds, ctx.path, ctx.field, prm)
     return values

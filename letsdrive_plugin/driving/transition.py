@@ -31,6 +31,7 @@ from ..physics.porca import (
 from ..physics.pursuit import path_target
 from ..physics.vehicle import bicycle_step
 from .actions import ACC, DEC, decode
+from .drive_distance import DriveDistance
 from .goal import goal_reached
 from .layout import (
     ATTENTIVE,
@@ -83,7 +84,8 @@ class Context(NamedTuple):
     leaves the goal along (:mod:`.goal`).  ped_dirs: (n_peds, G, 2) unit walking
     directions of each slot toward each goal.  prm: the packed settings (:mod:`.params`).
     porca_cfg: ``PorcaParams.as_array()``.  disc_offsets / disc_radii: the car's PORCA discs.
-    obstacles / grid: the map's buildings (:mod:`sumo_scenarios.geometry`).
+    obstacles / grid: the map's buildings (:mod:`sumo_scenarios.geometry`).  field: the forward
+    drive distance to the goal that values leaves (:mod:`.drive_distance`; empty: the path's).
     """
 
     joint: bool
@@ -100,6 +102,7 @@ class Context(NamedTuple):
     disc_radii: np.ndarray
     obstacles: Obstacles
     grid: ClearanceGrid
+    field: DriveDistance
 
 
 @njit(cache=True, inline="always")

@@ -29,6 +29,7 @@ batch is the handful of observation branches of one action rather than all 45 ac
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import replace
 
 import numpy as np
@@ -48,11 +49,14 @@ VALUE_DEPTH = 2  # the shallowest depth whose new nodes take the value net's bou
 
 class NetGuidance:
     """The nets as the solver's :class:`~letsdrive_plugin.despot.Guidance`: one forward pass
-    per expansion, over all of its new nodes (``calls`` counts them)."""
+    per expansion, over all of its new nodes (``calls`` counts them).  ``detour`` (states (n, D)
+    -> (n,)) adds to each node's learned value what valuing progress along the path misses
+    (:meth:`~letsdrive_plugin.driving.model.CrowdDrivingPOMDP.detour`): the value net learned
+    from an expert that kept to its path and has never seen a turn overshot."""
 
     def __init__(self, net: NetRunner, raster: HistoryRaster, n_peds: int, prior: bool = True, value: bool = True,
-                 value_depth: int = VALUE_DEPTH):
-        self.net, self.raster, self.n_peds = net, raster, n_peds
+                 value_depth: int = VALUE_DEPTH, detour: Callable[[np.ndarray], np.ndarray] | None = None):
+        self.net, self.raster, self.n_peds, self.detour = net, raster, n_peds, detour
         self.use_prior, self.use_value, self.value_depth = prior, value, value_depth
         self.calls = 0
         self.raster_s = self.nets_s = 0.0  # wall seconds drawing images / in the nets since set_context
@@ -65,8 +69,8 @@ class NetGuidance:
         self.raster_s = self.nets_s = 0.0
 
     def images(self, nodes) -> tuple[np.ndarray, np.ndarray]:
-        """(n, 9, 32, 32) history images of the nodes and the car's speed (n,) m/s in them: each
-        node's first scenario, at the node and its ancestors (the nodes of one call mostly
+        """(n, 9, 32, 32) history images of the nodes and their first scenarios' states (n, D):
+        each node's first scenario, at the node and its ancestors (the nodes of one call mostly
         share them), then the real history."""
         tree, frames = nodes[0].tree, self.raster.layout.frames
         bi, qi = tree.bi, tree.qi
@@ -100,19 +104,22 @@ class NetGuidance:
             cars[mine, k:] = self.cars[older]
             peds[mine, k:, :self.peds.shape[1]] = self.peds[older]
         starts = rows[:, 0, CAR_PATH_INDEX].astype(np.int64)
-        return self.raster.images(cars, peds, self.path, starts), rows[:, 0, CAR_V]
+        return self.raster.images(cars, peds, self.path, starts), rows[:, 0]
 
     def _outputs(self, nodes) -> tuple[np.ndarray, np.ndarray]:
         # The solver asks for the value, then the prior, of the same new nodes: one pass serves both.
         key = (nodes[0].tree, nodes[0].index, len(nodes))
         if self._last is None or self._last[0][0] is not key[0] or self._last[0][1:] != key[1:]:
             t0 = time.perf_counter()
-            images, speed = self.images(nodes)
+            images, states = self.images(nodes)
             t1 = time.perf_counter()
-            steer, accel, value = self.net(images, speed)
+            steer, accel, value = self.net(images, states[:, CAR_V])
             self.raster_s += t1 - t0
             self.nets_s += time.perf_counter() - t1
-            self._last = (key, joint_prior(steer, accel), value.astype(float) * VALUE_SCALE)
+            value = value.astype(float) * VALUE_SCALE
+            if self.detour is not None:
+                value = value + self.detour(states)
+            self._last = (key, joint_prior(steer, accel), value)
             self.calls += 1
         return self._last[1], self._last[2]
 
@@ -142,7 +149,7 @@ class LetsDrive(POMDPPlanner):
     def guidance(self, task: Task) -> NetGuidance:
         self.history = History(self.layout.frames)
         self.nets = NetGuidance(self.net, HistoryRaster(task.scenario, self.layout, task.vehicle), self.params.n_peds,
-                                self.use_prior, self.use_value, self.value_depth)
+                                self.use_prior, self.use_value, self.value_depth, self.model.detour)
         return self.nets
 
     def observe(self, obs: Observation, path: np.ndarray) -> None:

@@ -17,6 +17,7 @@ import numpy as np
 from ..despot import Despot, DespotConfig, Guidance
 from ..driving.actions import acceleration, joint_command
 from ..driving.belief import BeliefParams, CrowdBelief
+from ..driving.drive_distance import keeps_goal_in_reach
 from ..driving.intended_path import IntendedPath
 from ..driving.model import CrowdDrivingPOMDP
 from ..driving.params import ModelParams
@@ -38,22 +39,31 @@ class POMDPPlannerConfig:
     """search: the DESPOT settings (``trials`` there makes decisions reproducible).  rate_hz:
     decisions per second.  replan_offset: m off the path that triggers a new Hybrid A*
     search.  motion_model: "porca" or "goal" inside the tree.  upper_bound: the new nodes'
-    upper bound, "goal" or "zero" (:class:`~letsdrive_plugin.driving.params.ModelParams`).
+    upper bound, "goal" or "zero", and leaf_distance: the progress left at a leaf, "path" or
+    "drive" (:class:`~letsdrive_plugin.driving.params.ModelParams`).
     goal_follow: m from the goal point within which a joint-action planner steers along the
     path and takes only its acceleration from the search (the authors' RSS LeTS-Drive: 10 m;
-    0: never)."""
+    0: never).  shield: m; with a joint-action planner, the final action may not lengthen
+    the car's forward drive around the buildings to its goal by more than this in one decision
+    (:func:`~letsdrive_plugin.driving.drive_distance.keeps_goal_in_reach`) while another
+    action does not: braking for a pedestrian at a tight turn, not swerving past the turn into
+    a dead end (there is no reverse gear); 0: off."""
 
     search: DespotConfig = DRIVING_SEARCH
     rate_hz: float = 3.0
     replan_offset: float = 3.0
     motion_model: str = "porca"
     upper_bound: str = "goal"
+    leaf_distance: str = "path"
     goal_follow: float = 0.0
+    shield: float = 0.0
 
     def __post_init__(self):
-        ModelParams(motion_model=self.motion_model, upper_bound=self.upper_bound)  # a bad name fails here, not mid-drive
+        ModelParams(motion_model=self.motion_model, upper_bound=self.upper_bound, leaf_distance=self.leaf_distance)  # a bad name fails here, not mid-drive
         if isinstance(self.goal_follow, bool) or not isinstance(self.goal_follow, (int, float)) or self.goal_follow < 0:
             raise ValueError(f"goal_follow must be a distance >= 0 m, got {self.goal_follow!r}")
+        if isinstance(self.shield, bool) or not isinstance(self.shield, (int, float)) or self.shield < 0:
+            raise ValueError(f"shield must be a distance >= 0 m, got {self.shield!r}")
 
     @classmethod
     def from_flat(cls, base: DespotConfig = DRIVING_SEARCH, **options) -> "POMDPPlannerConfig":
@@ -75,7 +85,8 @@ class POMDPPlanner(Planner):
     def reset(self, task: Task) -> None:
         super().reset(task)
         c = self.config
-        self.params = ModelParams(dt=self.decision_period, motion_model=c.motion_model, upper_bound=c.upper_bound)
+        self.params = ModelParams(dt=self.decision_period, motion_model=c.motion_model, upper_bound=c.upper_bound,
+                                  leaf_distance=c.leaf_distance)
         self.model = CrowdDrivingPOMDP(task.scenario, task.vehicle, self.joint, self.params, self.rewards, self.porca)
         self.solver = Despot(self.model, c.search, self.guidance(task))
         self.belief = CrowdBelief(task.scenario, self.porca, task.vehicle, self.belief_params)
@@ -98,7 +109,7 @@ class POMDPPlanner(Planner):
         row = np.array([car[0], car[1], car[2], car[3], idx], float)
         states, dirs = self.belief.sample(row, self.config.search.scenarios, self.params.n_peds, self.rng, obs.others)
         self.model.set_context(path, self.task.goal, dirs, self.task.goal_heading)
-        result = self.solver.search(states, self.rng)
+        result = self.solver.search(states, self.rng, self._shield(car))
         s = result.stats
         self._stats = {"trials": s.trials, "nodes": s.nodes, "overruled": s.overruled, "max_depth": s.max_depth,
                        "mean_depth": s.mean_depth,
@@ -111,6 +122,15 @@ class POMDPPlanner(Planner):
                 return Command(steer, accel)
             return Command(self._path_steer(car, path, idx), accel)
         return Command(self._path_steer(car, path, idx), acceleration(result.action, veh))
+
+    def _shield(self, car: np.ndarray) -> np.ndarray | None:
+        """(A,) the actions that keep the goal within reach (``config.shield``), or None."""
+        if not (self.joint and self.config.shield > 0):
+            return None
+        m, veh = self.model, self.task.vehicle
+        field = m.drive_field(m.goal, m.ctx.goal_heading)
+        commands = np.array([joint_command(a, veh) for a in range(m.n_actions)])
+        return keeps_goal_in_reach(field, car, commands, self.decision_period, veh, self.config.shield)
 
     def _path_steer(self, car: np.ndarray, path: np.ndarray, idx: int) -> float:
         """Pure pursuit along the intended path (the expert's steering)."""
