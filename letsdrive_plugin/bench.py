@@ -207,6 +207,39 @@ def bench_hybrid_astar() -> dict:
     return {"paths": len(t), "ms_median": float(np.median(t)), "ms_p95": float(np.percentile(t, 95)), "ms_max": float(t.max())}
 
 
+def bench_drive_distance() -> dict:
+    """Solving the forward drive distance for every goal of every shipped map (once per map
+    and goal in a drive), against one Hybrid A* search from each start to those goals."""
+    import math
+
+    from sumo_scenarios import load_scenario, map_sets
+
+    from .driving.drive_distance import drive_distance_field
+    from .driving.hybrid_astar import plan_path
+    from .driving.params import ModelParams
+    from .physics.vehicle import VehicleParams
+
+    veh, p = VehicleParams(), ModelParams()
+    box = (p.front, p.rear, p.half_width)
+    solve, astar = [], []
+    for i, name in enumerate(m for names in map_sets().values() for m in names):
+        sc = load_scenario(name)
+        for g, goal in enumerate(sc.ego_goals):
+            if i == 0 and g == 0:  # warm-up: compiled code
+                drive_distance_field(sc.grid, goal, 0.0, p.goal_tolerance, veh.wheelbase, veh.max_steer, box)
+            t0 = time.perf_counter()
+            drive_distance_field(sc.grid, goal, math.atan2(goal[1], goal[0]), p.goal_tolerance, veh.wheelbase,
+                                 veh.max_steer, box)
+            solve.append(time.perf_counter() - t0)
+            start = sc.ego_starts[(g + 1) % len(sc.ego_starts)]
+            t0 = time.perf_counter()
+            plan_path(sc, start, goal, veh)
+            astar.append(time.perf_counter() - t0)
+    s, a = np.asarray(solve) * 1e3, np.asarray(astar) * 1e3
+    return {"fields": len(s), "ms_median": float(np.median(s)), "ms_max": float(s.max()),
+            "hybrid_astar_ms_median": float(np.median(a)), "ratio_to_hybrid_astar": float(np.median(s) / np.median(a))}
+
+
 def _despot_episode(job: tuple) -> dict:
     problem, budget, seed, trials = job
     from .despot import DespotConfig
@@ -390,6 +423,8 @@ def main(argv: list[str]) -> int:
     pl.add_argument("--json", action="store_true", help="print the result as one JSON line")
     ha = sub.add_parser("hybrid-astar", help="Hybrid A* planning time over all shipped maps")
     ha.add_argument("--json", action="store_true", help="print the result as one JSON line")
+    dd = sub.add_parser("drive-distance", help="solving the forward drive distance per map and goal")
+    dd.add_argument("--json", action="store_true", help="print the result as one JSON line")
     x = sub.add_parser("despot", help="DESPOT on the classic benchmarks (return, trials per step)")
     x.add_argument("--problem", required=True, choices=("rocksample-7-8", "rocksample-11-11", "tag", "tiger"), help="the benchmark problem")
     x.add_argument("--time", type=float, default=1.0, help="CPU seconds of search per step")
@@ -448,6 +483,10 @@ def main(argv: list[str]) -> int:
     elif args.what == "hybrid-astar":
         out = bench_hybrid_astar()
         text = f"Hybrid A*: {out['paths']} paths, median {out['ms_median']:.1f} ms, max {out['ms_max']:.1f} ms"
+    elif args.what == "drive-distance":
+        out = bench_drive_distance()
+        text = (f"drive distance: {out['fields']} map goals, median {out['ms_median']:.0f} ms, max {out['ms_max']:.0f} ms "
+                f"({out['ratio_to_hybrid_astar']:.1f}x a Hybrid A* search, {out['hybrid_astar_ms_median']:.0f} ms)")
     elif args.what == "despot":
         if args.time <= 0 or args.episodes < 1 or args.workers < 1 or (args.trials is not None and args.trials < 1):
             p.error("--time must be > 0, --episodes, --workers and --trials >= 1")

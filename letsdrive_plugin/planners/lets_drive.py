@@ -13,6 +13,8 @@ and LeTS-Drive-Imitation, the policy net alone.
   ``value=False`` switch either part off;
   ``value_depth=d`` gives the value only to nodes at depth >= d and the default policy's
   rollouts to those above (the authors' later code queries it at the depth-5 frontier only).
+  With ``leaf_distance="drive"`` (any joint planner) each learned value also pays the model's
+  detour, the longer forward drive round the buildings that progress along the path misses.
   The default is d = 2 (the root and its children roll out), not the paper's 0 (every new
   node): the value net learned from collision-free drives cannot see a crash a step ahead,
   and on both map sets the search with rollouts near the root collides far less
