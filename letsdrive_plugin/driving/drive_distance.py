@@ -61,8 +61,9 @@ def _cell(half, res, x, y):
 @njit(cache=True)
 def drive_distance(field, x, y, yaw):
     """m of forward driving from the rear axle at (x, y), heading ``yaw`` (rad), to the goal
-    region; off the lattice (beyond the map), :data:`STRANDED`.  A pose whose own cell is
-    blocked (the car grazing a wall between cell centres) reads its best free neighbour."""
+    region; off the lattice (beyond the map), :data:`STRANDED`.  A pose whose own cell reads
+    unreachable (blocked, say: the car grazing a wall between cell centres) takes the best of the
+    eight cells around it at the same heading."""
     h, w, a = field.dist.shape
     r, c = _cell(field.half, field.res, x, y)
     k = int(round(yaw / (2.0 * math.pi / a))) % a
@@ -147,7 +148,7 @@ def _solve(grid, gx, gy, heading, tolerance, res, headings, step, wheelbase, max
                 pred[fill[e]], pred_cost[fill[e]] = i, cost[i, j]
                 fill[e] += 1
     dist = np.full(size, np.inf)
-    queue = [(0.0, 0)]
+    queue = [(0.0, 0)]  # typed for the compiler, then emptied
     queue.pop()
     for i in range(size):
         if goal[i]:
