@@ -59,6 +59,12 @@ def _cell(half, res, x, y):
 
 
 @njit(cache=True)
+def _yaw_bin(yaw, headings):
+    """The yaw bin (0 .. headings-1) nearest ``yaw`` rad."""
+    return int(round(yaw / (2.0 * math.pi / headings))) % headings
+
+
+@njit(cache=True)
 def drive_distance(field, x, y, yaw):
     """m of forward driving from the rear axle at (x, y), heading ``yaw`` (rad), to the goal
     region; off the lattice (beyond the map), :data:`STRANDED`.  A pose whose own cell reads
@@ -66,7 +72,7 @@ def drive_distance(field, x, y, yaw):
     eight cells around it at the same heading."""
     h, w, a = field.dist.shape
     r, c = _cell(field.half, field.res, x, y)
-    k = int(round(yaw / (2.0 * math.pi / a))) % a
+    k = _yaw_bin(yaw, a)
     if r < 0 or c < 0 or r >= h or c >= w:
         return STRANDED
     best = field.dist[r, c, k]
@@ -127,7 +133,7 @@ def _solve(grid, gx, gy, heading, tolerance, res, headings, step, wheelbase, max
             er, ec = _cell(half, res, ex, ey)
             if er < 0 or ec < 0 or er >= n or ec >= n:
                 continue
-            ek = int(round(eyaw / (2.0 * math.pi / headings))) % headings
+            ek = _yaw_bin(eyaw, headings)
             e = (er * n + ec) * headings + ek
             if free[e] and e != i:
                 succ[i, j] = e

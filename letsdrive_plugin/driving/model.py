@@ -48,6 +48,7 @@ class CrowdDrivingPOMDP(POMDP):
         self.porca_cfg = porca.as_array()
         self.discs = vehicle.discs()
         self.ctx: Context | None = None
+        self._field: tuple[tuple, DriveDistance] | None = None  # the last goal's, so a decision does not look it up again
 
     def set_context(self, path: np.ndarray, goal: np.ndarray, ped_dirs: np.ndarray,
                     goal_heading: float | None = None) -> None:
@@ -66,9 +67,12 @@ class CrowdDrivingPOMDP(POMDP):
     def drive_field(self, goal: np.ndarray, goal_heading: float) -> DriveDistance:
         """The forward drive distance to ``goal`` left along ``goal_heading`` (rad) for the
         search's collision box (:mod:`.drive_distance`; solved once per map and goal)."""
-        p = self.params
-        return solved_field(self.scenario, goal, goal_heading, p.goal_tolerance, self.vehicle,
-                            (p.front, p.rear, p.half_width))
+        key = (float(goal[0]), float(goal[1]), float(goal_heading))
+        if self._field is None or self._field[0] != key:
+            p = self.params
+            self._field = key, solved_field(self.scenario, goal, goal_heading, p.goal_tolerance, self.vehicle,
+                                            (p.front, p.rear, p.half_width))
+        return self._field[1]
 
     @property
     def path(self) -> np.ndarray:

@@ -60,10 +60,10 @@ class POMDPPlannerConfig:
 
     def __post_init__(self):
         ModelParams(motion_model=self.motion_model, upper_bound=self.upper_bound, leaf_distance=self.leaf_distance)  # a bad name fails here, not mid-drive
-        if isinstance(self.goal_follow, bool) or not isinstance(self.goal_follow, (int, float)) or self.goal_follow < 0:
-            raise ValueError(f"goal_follow must be a distance >= 0 m, got {self.goal_follow!r}")
-        if isinstance(self.shield, bool) or not isinstance(self.shield, (int, float)) or self.shield < 0:
-            raise ValueError(f"shield must be a distance >= 0 m, got {self.shield!r}")
+        for name in ("goal_follow", "shield"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or value < 0:
+                raise ValueError(f"{name} must be a distance >= 0 m, got {value!r}")
 
     @classmethod
     def from_flat(cls, base: DespotConfig = DRIVING_SEARCH, **options) -> "POMDPPlannerConfig":
