@@ -31,7 +31,7 @@ from sumo_scenarios import Scenario
 from sumo_scenarios.geometry import ClearanceGrid
 
 from ..physics.collision import hits_building
-from ..physics.vehicle import VehicleParams, bicycle_step
+from ..physics.vehicle import VehicleParams, decision_step
 from .goal import goal_reached
 
 STRANDED = 180.0  # m: no forward drive reaches the goal; 120 s (a drive's length) at 1.5 m/s
@@ -216,9 +216,6 @@ def keeps_goal_in_reach(field: DriveDistance, car: np.ndarray, commands: np.ndar
     now = drive_distance(field, car[0], car[1], car[2])
     out = np.empty(len(commands), np.bool_)
     for a, (steer, accel) in enumerate(commands):
-        x, y, yaw, v = car[:4]
-        for _ in range(3):  # the sub-steps the search's car takes (:func:`.transition._move_car`)
-            x, y, yaw, v = bicycle_step(x, y, yaw, v, steer, accel, dt / 3.0, vehicle.wheelbase, vehicle.max_steer,
-                                        vehicle.max_speed)
+        x, y, yaw, _ = decision_step(*car[:4], steer, accel, dt, vehicle.wheelbase, vehicle.max_steer, vehicle.max_speed)
         out[a] = drive_distance(field, x, y, yaw) <= now + slack
     return out

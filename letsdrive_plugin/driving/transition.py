@@ -1,6 +1,7 @@
 """The crowd-driving POMDP's transition, compiled: one particle, one decision step.
 
-The car moves by three bicycle sub-steps; pedestrians move in the tree by the configured model:
+The car moves by bicycle sub-steps (:func:`..physics.vehicle.decision_step`); pedestrians
+move in the tree by the configured model:
 ``goal`` walks toward the sampled goal with Gaussian heading noise (attentive pedestrians
 refuse to step into the car), ``porca`` runs PORCA conditioned on the sampled intentions
 (attentive ones).  Distracted pedestrians ignore the car in both: they walk straight to their
@@ -29,7 +30,7 @@ from ..physics.porca import (
     vehicle_in_reach,
 )
 from ..physics.pursuit import path_target
-from ..physics.vehicle import bicycle_step
+from ..physics.vehicle import decision_step
 from .actions import ACC, DEC, decode
 from .drive_distance import DriveDistance
 from .goal import goal_reached
@@ -210,8 +211,7 @@ def _move_car(row, action, noise, ctx):
         accel = 0.0
     dt = prm[K_DT]
     x, y, yaw, v = row[CAR_X], row[CAR_Y], row[CAR_YAW], row[CAR_V]
-    for _ in range(3):
-        x, y, yaw, v = bicycle_step(x, y, yaw, v, steer, accel, dt / 3.0, prm[K_WB], prm[K_MAX_STEER], prm[K_VMAX])
+    x, y, yaw, v = decision_step(x, y, yaw, v, steer, accel, dt, prm[K_WB], prm[K_MAX_STEER], prm[K_VMAX])
     row[CAR_X], row[CAR_Y], row[CAR_YAW], row[CAR_V] = x, y, yaw, v
     idx, _, _ = path_target(path, x, y, idx, 0.0)
     row[CAR_PATH_INDEX] = idx

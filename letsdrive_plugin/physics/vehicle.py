@@ -83,6 +83,18 @@ def bicycle_step(x, y, yaw, v, steer, accel, dt, wheelbase, max_steer, max_speed
     return x, y, wrap_angle(yaw), v
 
 
+SUBSTEPS = 3  # bicycle steps per planner decision: 0.1 s each at the 0.3 s decision step
+
+
+@njit(cache=True)
+def decision_step(x, y, yaw, v, steer, accel, dt, wheelbase, max_steer, max_speed):
+    """The car through one planner decision of ``dt`` s, as the search's model moves it:
+    :data:`SUBSTEPS` bicycle steps, so a 0.3 s turn follows the arc the simulator drives."""
+    for _ in range(SUBSTEPS):
+        x, y, yaw, v = bicycle_step(x, y, yaw, v, steer, accel, dt / SUBSTEPS, wheelbase, max_steer, max_speed)
+    return x, y, yaw, v
+
+
 @dataclass
 class CarState:
     """Mutable ego state; see the module docstring for units."""
