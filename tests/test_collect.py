@@ -1,5 +1,6 @@
 """Expert data collection: labels match the drive, shards resume safely, the committed sample loads."""
 import json
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -11,9 +12,10 @@ from conftest import kill_when_rows
 from letsdrive_plugin.features.raster import HistoryRaster, history_window
 from letsdrive_plugin.nets.heads import steer_bins
 from letsdrive_plugin.runs.jobs import EpisodeJob
-from sumo_scenarios import get_map, load_scenario
+from sumo_scenarios import UserError, get_map, load_scenario
 from training.collect import drive_samples, returns
-from training.dataset import load_manifest, load_samples
+from training.dataset import dataset_layout, drives_of, load_manifest, load_samples
+from training.train import dataset_hash, split_by_drive
 
 SAMPLE = Path(__file__).parent / "data" / "expert-sample"
 
@@ -35,6 +37,25 @@ def test_committed_sample_dataset_loads():
     assert set(np.unique(data["acc_id"])) <= {0, 1, 2}
     assert np.all(data["value"] <= data["value_discounted"] + 1e-4)  # rewards are <= 0
     assert len(set(data["map"])) == 12  # every training map
+
+
+def test_several_datasets_train_as_their_union_with_drives_kept_apart(tmp_path):
+    copy = tmp_path / "copy"
+    shutil.copytree(SAMPLE, copy)
+    one, both = load_samples(SAMPLE), load_samples([SAMPLE, copy])
+    n, off = len(one["step"]), both["path_offsets"]
+    assert len(both["step"]) == 2 * n and off[-1] == len(both["path"]) == 2 * len(one["path"])
+    assert np.array_equal(both["path"][off[n]:off[n + 1]], one["path"][:one["path_offsets"][1]])
+    drives = drives_of(both)  # the same map and seed in two folders are two drives
+    assert len(set(drives)) == 2 * len(set(drives_of(one)))
+    train, val = split_by_drive(drives, 0.5, seed=0)
+    assert not {drives[i] for i in train} & {drives[i] for i in val}
+    assert dataset_hash([SAMPLE]) == dataset_hash(SAMPLE) != dataset_hash([SAMPLE, copy])
+    manifest = json.loads((copy / "manifest.json").read_text())
+    manifest["layout"]["size"] = 64
+    (copy / "manifest.json").write_text(json.dumps(manifest))
+    with pytest.raises(UserError, match="different layouts"):
+        dataset_layout([SAMPLE, copy])
 
 
 def test_a_stored_sample_matches_the_drive_that_produced_it():

@@ -15,7 +15,8 @@ def main(argv: list[str]) -> int:
 
     p = ArgumentParser(prog="letsdrive collect", description="Collect expert demonstrations (H, I, steer, accel, value).")
     add_batch_arguments(p)
-    p.add_argument("--planner", default="decoupled-pomdp", help="the expert (a planner name)")
+    p.add_argument("--planner", default="decoupled-pomdp",
+                   help="whose drives to record: the expert (default) or any planner, e.g. lets-drive's own drives")
     p.add_argument("--samples", type=int, default=20, help="samples kept per drive (the authors' 20)")
     p.add_argument("--gamma", type=float, default=0.95, help="discount of the value_discounted label")
     p.add_argument("--out", required=True, help="dataset folder (manifest.json, episodes.jsonl, shards/)")

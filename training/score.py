@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .dataset import dataset_layout, images_in, load_samples
+from .dataset import dataset_layout, drives_of, images_in, load_samples
 from .train import dataset_hash, split_by_drive
 
 SPEED_BANDS = ((0.0, 0.05), (0.05, 0.5), (0.5, 1.0), (1.0, float("inf")))  # m/s; [lo, hi)
@@ -35,7 +35,8 @@ def held_out(samples: dict[str, np.ndarray], manifest: dict, same_data: bool) ->
     trained_on = ~collided if manifest["dataset"].get("collision_free", True) else np.ones_like(collided)
     subset = np.flatnonzero(trained_on)
     training = manifest["training"]
-    _, val = split_by_drive(samples["map"][subset], samples["seed"][subset], training["val_fraction"], training["seed"])
+    drives = drives_of(samples)
+    _, val = split_by_drive([drives[i] for i in subset], training["val_fraction"], training["seed"])
     held = np.zeros_like(collided)
     held[subset[val]] = True
     held |= ~trained_on

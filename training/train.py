@@ -1,5 +1,7 @@
 """Network training (paper §IV-B): imitate the expert's steering and acceleration and learn the
-value of its drives, on a dataset from :mod:`training.collect`.
+value of its drives, on a dataset from :mod:`training.collect` or on the union of several
+(the expert's drives and the guided planner's own, whose returns tell the value net what the
+expert's never show it: a turn overshot, a car stranded).
 
 The nets see each sample's history images and, where the architecture takes it, the car's
 speed at the decision.  Losses as the authors' (``authors-code-facts.md`` §3.2): cross-entropy on the 14 steering
@@ -31,6 +33,7 @@ import math
 import os
 import sys
 import time
+from collections.abc import Sequence
 from dataclasses import asdict
 from pathlib import Path
 
@@ -39,28 +42,31 @@ import numpy as np
 from letsdrive_plugin.nets.heads import STEER_BINS
 from sumo_scenarios import UserError
 
-from .dataset import dataset_layout, images_in, load_samples
+from .dataset import dataset_layout, drives_of, folders, images_in, load_samples
 
 METRICS = ("epoch", "train_loss", "val_loss", "val_steer_acc", "val_accel_acc", "val_value_mae", "lr", "seconds")
 
 
-def dataset_hash(root: Path) -> str:
-    """sha256 of the dataset's manifest and drive index (what identifies its samples)."""
+def dataset_hash(roots: Path | Sequence[Path]) -> str:
+    """sha256 of the datasets' manifests and drive indexes, folder by folder (what identifies
+    their samples)."""
     h = hashlib.sha256()
-    for name in ("manifest.json", "episodes.jsonl"):
-        h.update((Path(root) / name).read_bytes())
+    for root in folders(roots):
+        for name in ("manifest.json", "episodes.jsonl"):
+            h.update((root / name).read_bytes())
     return h.hexdigest()
 
 
-def split_by_drive(maps: np.ndarray, seeds: np.ndarray, val_fraction: float, seed: int) -> tuple[np.ndarray, np.ndarray]:
-    """Sample indices of the training and validation drives (at least one drive each)."""
-    drives = sorted(set(zip(maps.tolist(), seeds.tolist())))
-    if len(drives) < 2:
+def split_by_drive(drives: list[tuple], val_fraction: float, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    """Sample indices of the training and validation drives (at least one drive each);
+    ``drives`` names each sample's drive (:func:`~training.dataset.drives_of`)."""
+    unique = sorted(set(drives))
+    if len(unique) < 2:
         raise UserError("training needs at least two drives (one to validate on)")
-    order = np.random.default_rng(seed).permutation(len(drives))
-    n_val = min(max(1, int(round(val_fraction * len(drives)))), len(drives) - 1)
-    val = {drives[i] for i in order[:n_val]}
-    is_val = np.array([d in val for d in zip(maps.tolist(), seeds.tolist())])
+    order = np.random.default_rng(seed).permutation(len(unique))
+    n_val = min(max(1, int(round(val_fraction * len(unique)))), len(unique) - 1)
+    val = {unique[i] for i in order[:n_val]}
+    is_val = np.array([d in val for d in drives])
     return np.flatnonzero(~is_val), np.flatnonzero(is_val)
 
 
@@ -126,11 +132,12 @@ def plot_curves(rows: list[dict], path: Path) -> None:
     plt.close(fig)
 
 
-def train(data: Path, out: Path, arch: str = "tiny", epochs: int = 50, batch: int = 128, lr: float = 1e-3,
+def train(data: Path | Sequence[Path], out: Path, arch: str = "tiny", epochs: int = 50, batch: int = 128, lr: float = 1e-3,
           seed: int = 0, val_fraction: float = 0.1, patience: int = 5, collision_free: bool = True,
           threads: int = 1, progress: bool = True, balance_accel: bool = False, augment: bool = False,
           anchor: str | None = None) -> dict:
-    """Train (or resume) a net; returns the best epoch's metrics."""
+    """Train (or resume) a net on one dataset folder or the union of several; returns the
+    best epoch's metrics."""
     import torch
     from tqdm import tqdm
 
@@ -140,11 +147,11 @@ def train(data: Path, out: Path, arch: str = "tiny", epochs: int = 50, batch: in
 
     if epochs < 1 or batch < 1 or not lr > 0 or not 0 < val_fraction < 1 or patience < 1 or threads < 1:
         raise UserError("--epochs, --batch, --patience, --workers >= 1, --lr > 0, validation fraction in (0, 1)")
-    data, out = Path(data), Path(out)
+    data, out = folders(data), Path(out)
     drawn = dataset_layout(data)
     layout = anchored(drawn, anchor)
     samples = load_samples(data, collision_free=collision_free)
-    train_idx, val_idx = split_by_drive(samples["map"], samples["seed"], val_fraction, seed)
+    train_idx, val_idx = split_by_drive(drives_of(samples), val_fraction, seed)
     torch.set_num_threads(threads)
     torch.manual_seed(seed)
     images = torch.from_numpy(images_in(samples, drawn, layout).astype(np.float32))
@@ -174,7 +181,7 @@ def train(data: Path, out: Path, arch: str = "tiny", epochs: int = 50, batch: in
         sched.load_state_dict(state["sched"])
         rng.set_state(state["rng"])
         rows, best, stale, start = state["rows"], state["best"], state["stale"], state["epoch"] + 1
-    info = {"dataset": {"path": str(data), "hash": dataset_hash(data), "samples": len(steer),
+    info = {"dataset": {"path": ", ".join(map(str, data)), "hash": dataset_hash(data), "samples": len(steer),
                         "train_samples": len(train_idx), "val_samples": len(val_idx),
                         "collision_free": collision_free},
             "training": {"arch": arch, "batch": batch, "lr": lr, "seed": seed, "val_fraction": val_fraction,
@@ -236,7 +243,8 @@ def train(data: Path, out: Path, arch: str = "tiny", epochs: int = 50, batch: in
 
 
 def main_args(p) -> None:
-    p.add_argument("--data", required=True, help="dataset folder written by letsdrive collect")
+    p.add_argument("--data", required=True, nargs="+",
+                   help="dataset folder written by letsdrive collect; several train on their union")
     p.add_argument("--out", required=True, help="checkpoint folder (model.pt, manifest.json, metrics.csv, curves.png)")
     p.add_argument("--arch", default="tiny", help="network architecture (letsdrive bench nets --arch NAME)")
     p.add_argument("--epochs", type=int, default=50, help="most epochs (default 50)")
@@ -261,7 +269,7 @@ def run(args) -> int:
 
     if args.arch not in ARCHS:
         raise UserError(f"--arch {args.arch!r}: choose from {', '.join(ARCHS)}")
-    result = train(Path(args.data), Path(args.out), args.arch, args.epochs, args.batch, args.lr, args.seed,
+    result = train([Path(d) for d in args.data], Path(args.out), args.arch, args.epochs, args.batch, args.lr, args.seed,
                    patience=args.patience, collision_free=not args.all_drives, threads=args.workers,
                    progress=not args.no_progress, balance_accel=args.balance_accel,
                    augment=args.augment, anchor=args.anchor)
