@@ -1,7 +1,7 @@
 """Network training (paper §IV-B): imitate the expert's steering and acceleration and learn the
 value of its drives, on a dataset from :mod:`training.collect` or on the union of several
-(the expert's drives and the guided planner's own, whose returns tell the value net what the
-expert's never show it: a turn overshot, a car stranded).
+(the expert's drives and the guided planner's own, whose states the expert never visits: a
+turn overshot, a car stranded).
 
 The nets see each sample's history images and, where the architecture takes it, the car's
 speed at the decision.  Losses as the authors' (``authors-code-facts.md`` §3.2): cross-entropy on the 14 steering
