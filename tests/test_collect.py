@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 from conftest import kill_when_rows
 
+from letsdrive_plugin.driving.rewards import Rewards
 from letsdrive_plugin.features.raster import HistoryRaster, history_window
 from letsdrive_plugin.nets.heads import steer_bins
 from letsdrive_plugin.runs.jobs import EpisodeJob
@@ -83,6 +84,20 @@ def test_a_stored_sample_matches_the_drive_that_produced_it():
     i = len(steps) // 2
     path = shard["path"][shard["path_offsets"][i]:shard["path_offsets"][i + 1]]
     assert np.abs(raster.image(c, p, path) - shard["images"][i].astype(np.float32)).max() < 1e-3
+
+
+def test_a_timed_out_drive_is_charged_its_time_again():
+    job = EpisodeJob(get_map("cross-10"), "decoupled-pomdp", 0, mirror="none", max_time=3.0,
+                     planner_config=(("trials", 3),))
+    result = job.run(log_decisions=True)
+    assert result.outcome == "timeout"
+    data = drive_samples(result, 1000, 0.9)
+    n = len(result.log)
+    paid = returns(np.array([Rewards().of_step(d.accel, d.crash_speed) for d in result.log]), 1.0)
+    # Every label pays the time limit again: none looks nearly there, the last decision least of all.
+    assert data["value"] == pytest.approx(paid - 0.1 * n, abs=1e-4)
+    assert data["value"].max() < -0.1 * n
+    assert data["value_discounted"][-1] == pytest.approx(paid[-1] - 0.9 * 0.1 * n, abs=1e-4)
 
 
 def _collect(out, *extra):

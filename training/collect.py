@@ -29,7 +29,9 @@ step, time          (S,) int32 decision index, float32 s
 
 Rewards are the tree's (:meth:`Rewards.of_step`): -0.1 per decision, -0.1 per braking
 decision, -1000 (v^2 + 0.5) for a collision; a drive that ends at the goal adds nothing
-more, one that times out is not bootstrapped.  The authors train the value net on
+more, one that times out is charged its own time penalty again after its last decision
+(:data:`TIMEOUT_LABEL`): with nothing added, its last decisions would be labelled as if the car
+were nearly there (-0.1 for the very last), however far from the goal it stood.  The authors train the value net on
 collision-free drives only; rows carry ``collision`` so a loader can choose.
 """
 from __future__ import annotations
@@ -55,6 +57,7 @@ from letsdrive_plugin.runs.jobs import EpisodeJob, run_jobs
 from letsdrive_plugin.runs.records import EpisodeStore, RunLock, check_folder_settings
 
 FORMAT = "letsdrive-expert-v1"
+TIMEOUT_LABEL = "the drive's time penalty again"  # the terminal value of a timed-out drive, in every manifest
 def returns(rewards: np.ndarray, gamma: float) -> np.ndarray:
     """Sum of ``rewards[k:]`` discounted by ``gamma`` per step, for every k."""
     out = np.empty(len(rewards))
@@ -81,6 +84,8 @@ def drive_samples(result, samples: int, gamma: float, layout: HistoryLayout = Hi
     cars = np.stack([d.obs.car for d in log])
     peds = np.stack([d.obs.ped_pos for d in log])
     r = np.array([rewards.of_step(d.accel, d.crash_speed) for d in log])
+    if result.outcome == "timeout":  # not there within the limit: worth as long again
+        r = np.append(r, rewards.time * len(log))
     picks = pick_samples(result.seed, len(log), samples)
     paths = [np.empty((0, 2)) if log[k].path is None else np.asarray(log[k].path) for k in picks]
     images, car_hist, ped_hist = [], [], []
@@ -139,6 +144,7 @@ def manifest(jobs: list[EpisodeJob], samples: int, gamma: float) -> dict:
         "format": FORMAT, "planner": job.planner, "planner_config": dict(job.planner_config),
         "peds": job.n_peds, "max_time": job.max_time, "mirror": job.mirror, "samples_per_drive": samples,
         "gamma": gamma, "layout": asdict(layout), "channels": layout.channel_names(), "rewards": asdict(Rewards()),
+        "timeout_label": TIMEOUT_LABEL,
         "version": package_version(),
     }
 
