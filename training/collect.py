@@ -31,8 +31,9 @@ Rewards are the tree's (:meth:`Rewards.of_step`): -0.1 per decision, -0.1 per br
 decision, -1000 (v^2 + 0.5) for a collision; a drive that ends at the goal adds nothing
 more, one that times out is charged its own time penalty again after its last decision
 (:data:`TIMEOUT_LABEL`): with nothing added, its last decisions would be labelled as if the car
-were nearly there (-0.1 for the very last), however far from the goal it stood.  The authors train the value net on
-collision-free drives only; rows carry ``collision`` so a loader can choose.
+were nearly there (-0.1 for the very last), however far from the goal it stood.  The authors
+train the value net on collision-free drives only; rows carry ``collision`` so a loader can
+choose.
 """
 from __future__ import annotations
 
@@ -57,7 +58,9 @@ from letsdrive_plugin.runs.jobs import EpisodeJob, run_jobs
 from letsdrive_plugin.runs.records import EpisodeStore, RunLock, check_folder_settings
 
 FORMAT = "letsdrive-expert-v1"
-TIMEOUT_LABEL = "the drive's time penalty again"  # the terminal value of a timed-out drive, in every manifest
+TIMEOUT_LABEL = "the drive's time penalty again"  # a timed-out drive's terminal value, recorded in manifests
+
+
 def returns(rewards: np.ndarray, gamma: float) -> np.ndarray:
     """Sum of ``rewards[k:]`` discounted by ``gamma`` per step, for every k."""
     out = np.empty(len(rewards))
