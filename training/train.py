@@ -148,6 +148,7 @@ def train(data: Path | Sequence[Path], out: Path, arch: str = "tiny", epochs: in
     if epochs < 1 or batch < 1 or not lr > 0 or not 0 < val_fraction < 1 or patience < 1 or threads < 1:
         raise UserError("--epochs, --batch, --patience, --workers >= 1, --lr > 0, validation fraction in (0, 1)")
     data, out = folders(data), Path(out)
+    digest = dataset_hash(data)
     drawn = dataset_layout(data)
     layout = anchored(drawn, anchor)
     samples = load_samples(data, collision_free=collision_free)
@@ -174,14 +175,14 @@ def train(data: Path | Sequence[Path], out: Path, arch: str = "tiny", epochs: in
         state = torch.load(state_file, weights_only=False)
         if (state["arch"], state.get("config"), state["dataset"], state.get("balance_accel", False),
                 state.get("augment", False), state.get("anchor", "world")) != (
-                arch, asdict(net.config), dataset_hash(data), balance_accel, augment, layout.anchor):
+                arch, asdict(net.config), digest, balance_accel, augment, layout.anchor):
             raise UserError(f"{out} holds a run of another architecture, dataset or loss; use a new --out")
         net.load_state_dict(state["net"])
         opt.load_state_dict(state["opt"])
         sched.load_state_dict(state["sched"])
         rng.set_state(state["rng"])
         rows, best, stale, start = state["rows"], state["best"], state["stale"], state["epoch"] + 1
-    info = {"dataset": {"path": ", ".join(map(str, data)), "hash": dataset_hash(data), "samples": len(steer),
+    info = {"dataset": {"path": ", ".join(map(str, data)), "hash": digest, "samples": len(steer),
                         "train_samples": len(train_idx), "val_samples": len(val_idx),
                         "collision_free": collision_free},
             "training": {"arch": arch, "batch": batch, "lr": lr, "seed": seed, "val_fraction": val_fraction,
