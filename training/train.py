@@ -148,10 +148,10 @@ def train(data: Path | Sequence[Path], out: Path, arch: str = "tiny", epochs: in
     if epochs < 1 or batch < 1 or not lr > 0 or not 0 < val_fraction < 1 or patience < 1 or threads < 1:
         raise UserError("--epochs, --batch, --patience, --workers >= 1, --lr > 0, validation fraction in (0, 1)")
     data, out = folders(data), Path(out)
-    digest = dataset_hash(data)
     drawn = dataset_layout(data)
     layout = anchored(drawn, anchor)
     samples = load_samples(data, collision_free=collision_free)
+    digest = dataset_hash(data)  # after the folders are known to be datasets
     train_idx, val_idx = split_by_drive(drives_of(samples), val_fraction, seed)
     torch.set_num_threads(threads)
     torch.manual_seed(seed)
