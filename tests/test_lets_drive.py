@@ -60,6 +60,26 @@ def test_score_rebuilds_the_validation_split_and_splits_it_by_speed(checkpoint):
     assert sum(b["samples"] for b in shipped["speed_bands_m_s"].values()) == shipped["all"]["samples"]
 
 
+def test_training_can_start_from_a_checkpoints_weights(checkpoint, tmp_path):
+    """--init: the run starts from the checkpoint (its weights, not fresh ones, at a learning
+    rate too small to move them), records it, and refuses another architecture or a resume
+    from other weights."""
+    out, _ = checkpoint
+    train(DATA, tmp_path / "tuned", "tiny", epochs=1, lr=1e-12, progress=False, init=out)
+    start = torch.load(out / "model.pt", weights_only=True)
+    tuned = torch.load(tmp_path / "tuned" / "model.pt", weights_only=True)
+    fresh = make_net("tiny").state_dict()
+    weights = [k for k in start if k.endswith("weight") and start[k].dim() > 1]
+    assert weights and all(torch.allclose(tuned[k], start[k], atol=1e-8) for k in weights)
+    assert not all(torch.allclose(fresh[k], start[k], atol=1e-3) for k in weights)
+    manifest = json.loads((tmp_path / "tuned" / "manifest.json").read_text())
+    assert manifest["training"]["init"] == {"path": str(out), "model_pt": file_sha256(out / "model.pt")}
+    with pytest.raises(UserError, match="is a tiny net, not --arch tiny-images"):
+        train(DATA, tmp_path / "other", "tiny-images", epochs=1, progress=False, init=out)
+    with pytest.raises(UserError, match="another architecture, dataset or loss"):
+        train(DATA, tmp_path / "tuned", "tiny", epochs=2, progress=False)
+
+
 def test_balanced_acceleration_loss_is_recorded_and_not_mixed_on_resume(tmp_path):
     result = train(DATA, tmp_path, "tiny", epochs=1, progress=False, balance_accel=True)
     assert json.loads((tmp_path / "manifest.json").read_text())["training"]["balance_accel"] is True

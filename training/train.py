@@ -17,7 +17,10 @@ its decisions and decelerates in under 20 %: unweighted, the argmax policy never
 the map, so a turned image is exactly the sample of the turned map, with the same speed,
 acceleration and value and, when mirrored, the opposite steering.  ``anchor="ego"`` trains on
 car-anchored images (:meth:`HistoryLayout.ego`), drawn again from the samples' recorded
-histories; there the car always heads up, so ``augment`` mirrors left-right only.
+histories; there the car always heads up, so ``augment`` mirrors left-right only.  ``init``
+starts from a checkpoint's weights instead of fresh ones (one turn of the planning-learning
+loop: the shipped net fine-tuned on the expert's drives and the guided planner's own); it must
+be of the architecture trained and drawn in the layout trained on.
 
 An output folder holds the best epoch's checkpoint (``model.pt`` + ``manifest.json``,
 :mod:`letsdrive_plugin.nets.checkpoint`), ``metrics.csv`` (one row per epoch), ``curves.png``
@@ -111,6 +114,21 @@ def _losses(net, images, speed, steer, accel, value, torch, accel_weights=None):
     return (2 * parts[0] + parts[1] + parts[2]) / 4, (s, a, v)
 
 
+def initial_weights(net, arch: str, folder: str | Path, layout) -> tuple:
+    """``net``'s architecture with a checkpoint's weights (``folder``, or ``"shipped"`` for the
+    package's), and the record naming them (folder and the SHA-256 of its ``model.pt``); one
+    error line if the checkpoint is of another architecture or was trained on other images."""
+    from letsdrive_plugin.nets.checkpoint import load_checkpoint
+    from letsdrive_plugin.nets.runtime import SHIPPED, file_sha256
+
+    folder = SHIPPED if str(folder) == "shipped" else Path(folder)
+    loaded, manifest = load_checkpoint(folder, layout)
+    if loaded.config != net.config:
+        raise UserError(f"--init {folder} is a {manifest.get('training', {}).get('arch', 'different')} net, "
+                        f"not --arch {arch}; pass its --arch")
+    return loaded.train(), {"path": str(folder), "model_pt": file_sha256(folder / "model.pt")}
+
+
 def plot_curves(rows: list[dict], path: Path) -> None:
     import matplotlib
 
@@ -135,7 +153,7 @@ def plot_curves(rows: list[dict], path: Path) -> None:
 def train(data: Path | Sequence[Path], out: Path, arch: str = "tiny", epochs: int = 50, batch: int = 128, lr: float = 1e-3,
           seed: int = 0, val_fraction: float = 0.1, patience: int = 5, collision_free: bool = True,
           threads: int = 1, progress: bool = True, balance_accel: bool = False, augment: bool = False,
-          anchor: str | None = None) -> dict:
+          anchor: str | None = None, init: str | Path | None = None) -> dict:
     """Train (or resume) a net on one dataset folder or the union of several; returns the
     best epoch's metrics."""
     import torch
@@ -165,6 +183,9 @@ def train(data: Path | Sequence[Path], out: Path, arch: str = "tiny", epochs: in
         counts = torch.bincount(accel[torch.from_numpy(train_idx)], minlength=3).clamp(min=1).float()
         weights = counts.sum() / (len(counts) * counts)
     net = make_net(arch)
+    start_from = None
+    if init is not None:
+        net, start_from = initial_weights(net, arch, init, layout)
     opt = torch.optim.Adam(net.parameters(), lr=lr)
     sched = torch.optim.lr_scheduler.ReduceLROnPlateau(opt, factor=0.3, patience=2, threshold=1e-2)
     out.mkdir(parents=True, exist_ok=True)
@@ -174,8 +195,8 @@ def train(data: Path | Sequence[Path], out: Path, arch: str = "tiny", epochs: in
     if state_file.exists():
         state = torch.load(state_file, weights_only=False)
         if (state["arch"], state.get("config"), state["dataset"], state.get("balance_accel", False),
-                state.get("augment", False), state.get("anchor", "world")) != (
-                arch, asdict(net.config), digest, balance_accel, augment, layout.anchor):
+                state.get("augment", False), state.get("anchor", "world"), state.get("init")) != (
+                arch, asdict(net.config), digest, balance_accel, augment, layout.anchor, start_from):
             raise UserError(f"{out} holds a run of another architecture, dataset or loss; use a new --out")
         net.load_state_dict(state["net"])
         opt.load_state_dict(state["opt"])
@@ -187,7 +208,7 @@ def train(data: Path | Sequence[Path], out: Path, arch: str = "tiny", epochs: in
                         "collision_free": collision_free},
             "training": {"arch": arch, "batch": batch, "lr": lr, "seed": seed, "val_fraction": val_fraction,
                          "epochs": epochs, "patience": patience, "balance_accel": balance_accel,
-                         "augment": augment, "anchor": layout.anchor}}
+                         "augment": augment, "anchor": layout.anchor, "init": start_from}}
     for epoch in range(start, epochs + 1):
         if stale >= patience:
             break
@@ -225,7 +246,7 @@ def train(data: Path | Sequence[Path], out: Path, arch: str = "tiny", epochs: in
             stale += 1
         tmp = out / "last.pt.tmp"
         torch.save({"arch": arch, "config": asdict(net.config), "dataset": info["dataset"]["hash"], "balance_accel": balance_accel,
-                    "augment": augment, "anchor": layout.anchor, "net": net.state_dict(), "opt": opt.state_dict(),
+                    "augment": augment, "anchor": layout.anchor, "init": start_from, "net": net.state_dict(), "opt": opt.state_dict(),
                     "sched": sched.state_dict(), "rng": rng.get_state(), "rows": rows, "best": best, "stale": stale,
                     "epoch": epoch}, tmp)
         os.replace(tmp, state_file)
@@ -261,6 +282,8 @@ def main_args(p) -> None:
     p.add_argument("--anchor", choices=("world", "ego"), default=None,
                    help="what holds the images' window still: the map (the dataset's, the RSS paper's) or the car "
                         "at the decision, heading up (drawn again from the recorded histories)")
+    p.add_argument("--init", default=None, metavar="CKPT_DIR",
+                   help="start from this checkpoint's weights (or 'shipped': the package's) instead of fresh ones")
     p.add_argument("--workers", type=int, default=1, help="torch threads (default 1)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar and no per-epoch line on stderr")
 
@@ -273,6 +296,6 @@ def run(args) -> int:
     result = train([Path(d) for d in args.data], Path(args.out), args.arch, args.epochs, args.batch, args.lr, args.seed,
                    patience=args.patience, collision_free=not args.all_drives, threads=args.workers,
                    progress=not args.no_progress, balance_accel=args.balance_accel,
-                   augment=args.augment, anchor=args.anchor)
+                   augment=args.augment, anchor=args.anchor, init=args.init)
     print(json.dumps(result))
     return 0
