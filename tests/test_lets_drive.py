@@ -80,6 +80,29 @@ def test_training_can_start_from_a_checkpoints_weights(checkpoint, tmp_path):
         train(DATA, tmp_path / "tuned", "tiny", epochs=2, progress=False)
 
 
+def test_value_only_drives_train_the_value_head_alone(tmp_path):
+    """--value-data: those drives' steering and acceleration are no labels (changing them
+    changes no loss), their returns are; the manifest counts the imitation samples."""
+    from training.train import _losses
+
+    net, torch_rng = make_net("tiny"), torch.Generator().manual_seed(0)
+    x, speed = torch.rand(6, 9, 32, 32, generator=torch_rng), torch.rand(6, generator=torch_rng)
+    steer, accel, value = torch.tensor([0, 3, 5, 7, 9, 13]), torch.tensor([0, 1, 2, 0, 1, 2]), torch.rand(6)
+    imitate = torch.tensor([True, True, True, False, False, False])
+    weights = torch.tensor([0.5, 1.0, 2.0])
+    for w in (None, weights):
+        base, _ = _losses(net, x, speed, steer, accel, value, imitate, torch, w)
+        other, _ = _losses(net, x, speed, torch.where(imitate, steer, 13 - steer), torch.where(imitate, accel, 2 - accel),
+                           value, imitate, torch, w)
+        moved, _ = _losses(net, x, speed, steer, accel, value + imitate.logical_not().float(), imitate, torch, w)
+        assert float(base) == pytest.approx(float(other)) and float(moved) > float(base)
+    result = train(DATA, tmp_path, "tiny", epochs=1, progress=False, value_data=[DATA])
+    assert result["dataset"]["imitation_samples"] * 2 == result["dataset"]["samples"]
+    assert result["dataset"]["value_only"] == [DATA]
+    with pytest.raises(UserError, match="another architecture, dataset or loss"):
+        train([DATA, DATA], tmp_path, "tiny", epochs=2, progress=False)
+
+
 def test_balanced_acceleration_loss_is_recorded_and_not_mixed_on_resume(tmp_path):
     result = train(DATA, tmp_path, "tiny", epochs=1, progress=False, balance_accel=True)
     assert json.loads((tmp_path / "manifest.json").read_text())["training"]["balance_accel"] is True

@@ -20,7 +20,10 @@ car-anchored images (:meth:`HistoryLayout.ego`), drawn again from the samples' r
 histories; there the car always heads up, so ``augment`` mirrors left-right only.  ``init``
 starts from a checkpoint's weights instead of fresh ones (one turn of the planning-learning
 loop: the shipped net fine-tuned on the expert's drives and the guided planner's own); it must
-be of the architecture trained and drawn in the layout trained on.
+be of the architecture trained and drawn in the layout trained on.  ``value_data`` folders train
+the value head alone: their drives' returns are labels for the value net (the return of the
+planner that drove them: LeTS-Drive's own, where the value net serves), while the policy heads
+go on imitating the expert of ``data`` rather than the search's choices.
 
 An output folder holds the best epoch's checkpoint (``model.pt`` + ``manifest.json``,
 :mod:`letsdrive_plugin.nets.checkpoint`), ``metrics.csv`` (one row per epoch), ``curves.png``
@@ -107,10 +110,16 @@ def symmetric(images, steer, rng, torch, turns: bool = True):
     return out, classes
 
 
-def _losses(net, images, speed, steer, accel, value, torch, accel_weights=None):
+def _losses(net, images, speed, steer, accel, value, imitate, torch, accel_weights=None):
+    """The total loss and the heads' outputs; ``imitate`` (B,) bool marks the samples whose
+    steering and acceleration are labels (the others train the value alone)."""
     s, a, v = net(images, speed)
     ce = torch.nn.functional.cross_entropy
-    parts = (ce(s, steer), ce(a, accel, weight=accel_weights), torch.mean((v - value) ** 2))
+    w = imitate.float()
+    aw = w if accel_weights is None else w * accel_weights[accel]
+    parts = ((ce(s, steer, reduction="none") * w).sum() / w.sum().clamp(min=1),
+             (ce(a, accel, weight=accel_weights, reduction="none") * w).sum() / aw.sum().clamp(min=1e-9),
+             torch.mean((v - value) ** 2))
     return (2 * parts[0] + parts[1] + parts[2]) / 4, (s, a, v)
 
 
@@ -153,9 +162,10 @@ def plot_curves(rows: list[dict], path: Path) -> None:
 def train(data: Path | Sequence[Path], out: Path, arch: str = "tiny", epochs: int = 50, batch: int = 128, lr: float = 1e-3,
           seed: int = 0, val_fraction: float = 0.1, patience: int = 5, collision_free: bool = True,
           threads: int = 1, progress: bool = True, balance_accel: bool = False, augment: bool = False,
-          anchor: str | None = None, init: str | Path | None = None) -> dict:
-    """Train (or resume) a net on one dataset folder or the union of several; returns the
-    best epoch's metrics."""
+          anchor: str | None = None, init: str | Path | None = None,
+          value_data: Path | Sequence[Path] = ()) -> dict:
+    """Train (or resume) a net on one dataset folder or the union of several (and the values
+    of ``value_data``'s drives); returns the best epoch's metrics."""
     import torch
     from tqdm import tqdm
 
@@ -165,11 +175,12 @@ def train(data: Path | Sequence[Path], out: Path, arch: str = "tiny", epochs: in
 
     if epochs < 1 or batch < 1 or not lr > 0 or not 0 < val_fraction < 1 or patience < 1 or threads < 1:
         raise UserError("--epochs, --batch, --patience, --workers >= 1, --lr > 0, validation fraction in (0, 1)")
-    data, out = folders(data), Path(out)
-    drawn = dataset_layout(data)
+    data, value_data, out = folders(data), folders(value_data), Path(out)
+    everything = data + value_data
+    drawn = dataset_layout(everything)
     layout = anchored(drawn, anchor)
-    samples = load_samples(data, collision_free=collision_free)
-    digest = dataset_hash(data)  # after the folders are known to be datasets
+    samples = load_samples(everything, collision_free=collision_free)
+    digest = dataset_hash(everything)  # after the folders are known to be datasets
     train_idx, val_idx = split_by_drive(drives_of(samples), val_fraction, seed)
     torch.set_num_threads(threads)
     torch.manual_seed(seed)
@@ -177,10 +188,12 @@ def train(data: Path | Sequence[Path], out: Path, arch: str = "tiny", epochs: in
     speed = torch.from_numpy(samples["speed"].astype(np.float32))
     steer = torch.from_numpy(samples["steer_bin"].astype(np.int64))
     accel = torch.from_numpy(samples["acc_id"].astype(np.int64))
+    imitate = torch.from_numpy(samples["source"] < len(data))
     value = torch.from_numpy(samples["value"].astype(np.float32) / VALUE_SCALE)
     weights = None
     if balance_accel:
-        counts = torch.bincount(accel[torch.from_numpy(train_idx)], minlength=3).clamp(min=1).float()
+        t = torch.from_numpy(train_idx)
+        counts = torch.bincount(accel[t][imitate[t]], minlength=3).clamp(min=1).float()
         weights = counts.sum() / (len(counts) * counts)
     net = make_net(arch)
     start_from = None
@@ -195,15 +208,17 @@ def train(data: Path | Sequence[Path], out: Path, arch: str = "tiny", epochs: in
     if state_file.exists():
         state = torch.load(state_file, weights_only=False)
         if (state["arch"], state.get("config"), state["dataset"], state.get("balance_accel", False),
-                state.get("augment", False), state.get("anchor", "world"), state.get("init")) != (
-                arch, asdict(net.config), digest, balance_accel, augment, layout.anchor, start_from):
+                state.get("augment", False), state.get("anchor", "world"), state.get("init"),
+                state.get("value_only", 0)) != (
+                arch, asdict(net.config), digest, balance_accel, augment, layout.anchor, start_from, len(value_data)):
             raise UserError(f"{out} holds a run of another architecture, dataset or loss; use a new --out")
         net.load_state_dict(state["net"])
         opt.load_state_dict(state["opt"])
         sched.load_state_dict(state["sched"])
         rng.set_state(state["rng"])
         rows, best, stale, start = state["rows"], state["best"], state["stale"], state["epoch"] + 1
-    info = {"dataset": {"path": ", ".join(map(str, data)), "hash": digest, "samples": len(steer),
+    info = {"dataset": {"path": ", ".join(map(str, data)), "value_only": [str(f) for f in value_data],
+                        "hash": digest, "samples": len(steer), "imitation_samples": int(imitate.sum()),
                         "train_samples": len(train_idx), "val_samples": len(val_idx),
                         "collision_free": collision_free},
             "training": {"arch": arch, "batch": batch, "lr": lr, "seed": seed, "val_fraction": val_fraction,
@@ -222,7 +237,7 @@ def train(data: Path | Sequence[Path], out: Path, arch: str = "tiny", epochs: in
             b = order[i:i + batch]
             x, classes = (symmetric(images[b], steer[b], rng, torch, turns=layout.anchor == "world") if augment
                           else (images[b], steer[b]))
-            loss, _ = _losses(net, x, speed[b], classes, accel[b], value[b], torch, weights)
+            loss, _ = _losses(net, x, speed[b], classes, accel[b], value[b], imitate[b], torch, weights)
             opt.zero_grad()
             loss.backward()
             opt.step()
@@ -231,10 +246,12 @@ def train(data: Path | Sequence[Path], out: Path, arch: str = "tiny", epochs: in
         net.eval()
         with torch.no_grad():
             v = torch.from_numpy(val_idx)
-            val_loss, (s, a, pv) = _losses(net, images[v], speed[v], steer[v], accel[v], value[v], torch, weights)
+            val_loss, (s, a, pv) = _losses(net, images[v], speed[v], steer[v], accel[v], value[v], imitate[v], torch,
+                                           weights)
+            m = imitate[v]
         row = {"epoch": epoch, "train_loss": total / count, "val_loss": float(val_loss),
-               "val_steer_acc": float((s.argmax(1) == steer[v]).float().mean()),
-               "val_accel_acc": float((a.argmax(1) == accel[v]).float().mean()),
+               "val_steer_acc": float((s.argmax(1) == steer[v])[m].float().mean()),
+               "val_accel_acc": float((a.argmax(1) == accel[v])[m].float().mean()),
                "val_value_mae": float((pv - value[v]).abs().mean()) * VALUE_SCALE,
                "lr": opt.param_groups[0]["lr"], "seconds": time.perf_counter() - t0}
         sched.step(row["val_loss"])
@@ -246,7 +263,8 @@ def train(data: Path | Sequence[Path], out: Path, arch: str = "tiny", epochs: in
             stale += 1
         tmp = out / "last.pt.tmp"
         torch.save({"arch": arch, "config": asdict(net.config), "dataset": info["dataset"]["hash"], "balance_accel": balance_accel,
-                    "augment": augment, "anchor": layout.anchor, "init": start_from, "net": net.state_dict(), "opt": opt.state_dict(),
+                    "augment": augment, "anchor": layout.anchor, "init": start_from, "value_only": len(value_data),
+                    "net": net.state_dict(), "opt": opt.state_dict(),
                     "sched": sched.state_dict(), "rng": rng.get_state(), "rows": rows, "best": best, "stale": stale,
                     "epoch": epoch}, tmp)
         os.replace(tmp, state_file)
@@ -282,6 +300,8 @@ def main_args(p) -> None:
     p.add_argument("--anchor", choices=("world", "ego"), default=None,
                    help="what holds the images' window still: the map (the dataset's, the RSS paper's) or the car "
                         "at the decision, heading up (drawn again from the recorded histories)")
+    p.add_argument("--value-data", nargs="+", default=[], metavar="DIR",
+                   help="dataset folders whose drives train the value head alone (e.g. LeTS-Drive's own drives)")
     p.add_argument("--init", default=None, metavar="CKPT_DIR",
                    help="start from this checkpoint's weights (or 'shipped': the package's) instead of fresh ones")
     p.add_argument("--workers", type=int, default=1, help="torch threads (default 1)")
@@ -296,6 +316,7 @@ def run(args) -> int:
     result = train([Path(d) for d in args.data], Path(args.out), args.arch, args.epochs, args.batch, args.lr, args.seed,
                    patience=args.patience, collision_free=not args.all_drives, threads=args.workers,
                    progress=not args.no_progress, balance_accel=args.balance_accel,
-                   augment=args.augment, anchor=args.anchor, init=args.init)
+                   augment=args.augment, anchor=args.anchor, init=args.init,
+                   value_data=[Path(d) for d in args.value_data])
     print(json.dumps(result))
     return 0
