@@ -71,7 +71,7 @@ class CrowdDrivingPOMDP(POMDP):
         if self._field is None or self._field[0] != key:
             p = self.params
             self._field = key, solved_field(self.scenario, goal, goal_heading, p.goal_tolerance, self.vehicle,
-                                            (p.front, p.rear, p.half_width))
+                                            (p.wall_front, p.rear, p.half_width))
         return self._field[1]
 
     @property

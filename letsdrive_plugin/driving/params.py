@@ -31,7 +31,12 @@ class ModelParams:
     training drives took 8.8 +- 1.6 s longer at equal safety, ``results/README.md``).  A car
     already within the margins of a building only crashes into it by moving closer or touching
     it (:func:`.transition._outcome`): otherwise a joint planner that had steered within 0.1 m of
-    a wall found every action a crash and stood there until the timeout.  in_front_deg / stop_dist / slow_dist: the smart rollout
+    a wall found every action a crash and stood there until the timeout.  wall_front: the
+    box's front against buildings (m from the rear axle; its back and sides are the box's).
+    Buildings do not step into the car's way as pedestrians may, so their margin ahead need
+    not be the pedestrians' 0.4 m: with it, a car whose bumper came within 0.4 m of the wall
+    where its goal arm bends found every forward move a crash (each brings the bumper closer)
+    and stood 3 m from its goal.  in_front_deg / stop_dist / slow_dist: the smart rollout
     policy; it brakes when the gap ahead of the bumper is below the braking distance plus
     ``stop_dist`` and holds 0.5-1.0 m/s within ``slow_dist`` more (the authors' fixed 3.5 / 5 m
     froze the car in our crowds).  motion_model: "porca" (default: on 4 drives 4 successes against 2 for "goal",
@@ -53,6 +58,7 @@ class ModelParams:
     front: float = 4.0
     rear: float = 0.9
     half_width: float = 1.05
+    wall_front: float = 4.0
     in_front_deg: float = 70.0
     stop_dist: float = 0.5
     slow_dist: float = 2.0
@@ -69,12 +75,14 @@ class ModelParams:
             raise ValueError(f"leaf_distance must be one of {LEAF_DISTANCES}, got {self.leaf_distance!r}")
         if not (self.dt > 0 and self.n_peds >= 1 and 0 <= self.speed_noise <= 1):
             raise ValueError("ModelParams: dt > 0, n_peds >= 1, speed_noise in [0, 1]")
+        if isinstance(self.wall_front, bool) or not isinstance(self.wall_front, (int, float)) or self.wall_front <= 0:
+            raise ValueError(f"wall_front must be a distance > 0 m, got {self.wall_front!r}")
 
 
 SLOTS = ("dt", "speed_noise", "heading_noise", "lookahead", "goal_tolerance", "pos_res", "vel_res", "front", "rear",
          "half_width", "in_front", "stop_dist", "slow_dist", "crash", "crash_base", "time", "accel", "path_weight",
          "wheelbase", "max_steer", "max_speed", "max_accel", "ped_radius", "gamma", "charge_accelerate",
-         "body_front", "body_rear", "body_half_width")
+         "body_front", "body_rear", "body_half_width", "wall_front")
 
 K_DT = SLOTS.index("dt")
 K_NOISE = SLOTS.index("speed_noise")
@@ -102,6 +110,7 @@ K_PED_R = SLOTS.index("ped_radius")
 K_GAMMA = SLOTS.index("gamma")
 K_ACC_UP = SLOTS.index("charge_accelerate")  # 1.0 charges Accelerate too
 K_BODY_FRONT, K_BODY_REAR, K_BODY_HW = (SLOTS.index(n) for n in ("body_front", "body_rear", "body_half_width"))
+K_WALL_FRONT = SLOTS.index("wall_front")
 
 
 def pack(params: ModelParams, rewards: Rewards, vehicle: VehicleParams, ped_radius: float, gamma: float) -> np.ndarray:
@@ -117,6 +126,7 @@ def pack(params: ModelParams, rewards: Rewards, vehicle: VehicleParams, ped_radi
         "max_accel": vehicle.max_accel, "ped_radius": ped_radius, "gamma": gamma,
         "charge_accelerate": float(rewards.charge_accelerate),
         "body_front": vehicle.front, "body_rear": vehicle.rear, "body_half_width": vehicle.half_width,
+        "wall_front": p.wall_front,
     }
     if set(values) != set(SLOTS):
         raise AssertionError(f"pack() and SLOTS disagree: {sorted(set(values) ^ set(SLOTS))}")

@@ -72,6 +72,7 @@ from .params import (
     K_TIME,
     K_VEL,
     K_VMAX,
+    K_WALL_FRONT,
     K_WB,
 )
 
@@ -266,7 +267,7 @@ def _building_gap(row, ctx):
     """Whether the car's box with the search's margins touches a building, and if so its own
     footprint's clearance (m; inf otherwise: not needed)."""
     prm, x, y, yaw = ctx.prm, row[CAR_X], row[CAR_Y], row[CAR_YAW]
-    if not hits_building(x, y, yaw, prm[K_FRONT], prm[K_REAR], prm[K_HW], ctx.grid):
+    if not hits_building(x, y, yaw, prm[K_WALL_FRONT], prm[K_REAR], prm[K_HW], ctx.grid):
         return False, np.inf
     return True, footprint_clearance(x, y, yaw, prm[K_BODY_FRONT], prm[K_BODY_REAR], prm[K_BODY_HW], ctx.grid)
 
@@ -274,7 +275,7 @@ def _building_gap(row, ctx):
 @njit(cache=True)
 def _outcome(row, idx, acc_id, gap_before, ctx):
     """The step's (reward, observation, terminal) once everybody has moved.  The car hits a
-    building when its box with the search's margins touches one; a car whose box already did
+    building when its box with the search's margins (ahead: ``wall_front``) touches one; a car whose box already did
     before the step (``gap_before``: :func:`_building_gap`) only when it moves closer to it or
     its own footprint touches it: it may drive out along or away from the wall, where otherwise
     every action, waiting included, would be a crash.  A rear axle beyond the map square is a
@@ -295,7 +296,7 @@ def _outcome(row, idx, acc_id, gap_before, ctx):
         clear = footprint_clearance(x, y, yaw, prm[K_BODY_FRONT], prm[K_BODY_REAR], prm[K_BODY_HW], ctx.grid)
         crash = v > 1e-3 and (clear <= 0.0 or clear < clear_before)
     else:
-        crash = hits_building(x, y, yaw, prm[K_FRONT], prm[K_REAR], prm[K_HW], ctx.grid)
+        crash = hits_building(x, y, yaw, prm[K_WALL_FRONT], prm[K_REAR], prm[K_HW], ctx.grid)
     if not crash and v > 1e-3:
         for j in range(n_peds):
             b = CAR_COLS + PED_COLS * j

@@ -39,8 +39,9 @@ class POMDPPlannerConfig:
     """search: the DESPOT settings (``trials`` there makes decisions reproducible).  rate_hz:
     decisions per second.  replan_offset: m off the path that triggers a new Hybrid A*
     search.  motion_model: "porca" or "goal" inside the tree.  upper_bound: the new nodes'
-    upper bound, "goal" or "zero", and leaf_distance: the progress left at a leaf, "path" or
-    "drive" (:class:`~letsdrive_plugin.driving.params.ModelParams`).
+    upper bound, "goal" or "zero", leaf_distance: the progress left at a leaf, "path" or
+    "drive", and wall_front: m, the front of the search's box against buildings
+    (:class:`~letsdrive_plugin.driving.params.ModelParams`).
     goal_follow: m from the goal point within which a joint-action planner steers along the
     path and takes only its acceleration from the search (the authors' RSS LeTS-Drive: 10 m;
     0: never).  shield: m; with a joint-action planner, the final action may not lengthen
@@ -55,15 +56,21 @@ class POMDPPlannerConfig:
     motion_model: str = "porca"
     upper_bound: str = "goal"
     leaf_distance: str = "path"
+    wall_front: float = ModelParams.wall_front
     goal_follow: float = 0.0
     shield: float = 0.0
 
     def __post_init__(self):
-        ModelParams(motion_model=self.motion_model, upper_bound=self.upper_bound, leaf_distance=self.leaf_distance)  # a bad name fails here, not mid-drive
+        self.model_params()  # a bad name or value fails here, not mid-drive
         for name in ("goal_follow", "shield"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, float)) or value < 0:
                 raise ValueError(f"{name} must be a distance >= 0 m, got {value!r}")
+
+    def model_params(self, **overrides) -> ModelParams:
+        """The crowd-driving model's settings this configuration names."""
+        return ModelParams(motion_model=self.motion_model, upper_bound=self.upper_bound,
+                           leaf_distance=self.leaf_distance, wall_front=self.wall_front, **overrides)
 
     @classmethod
     def from_flat(cls, base: DespotConfig = DRIVING_SEARCH, **options) -> "POMDPPlannerConfig":
@@ -85,8 +92,7 @@ class POMDPPlanner(Planner):
     def reset(self, task: Task) -> None:
         super().reset(task)
         c = self.config
-        self.params = ModelParams(dt=self.decision_period, motion_model=c.motion_model, upper_bound=c.upper_bound,
-                                  leaf_distance=c.leaf_distance)
+        self.params = c.model_params(dt=self.decision_period)
         self.model = CrowdDrivingPOMDP(task.scenario, task.vehicle, self.joint, self.params, self.rewards, self.porca)
         self.solver = Despot(self.model, c.search, self.guidance(task))
         self.belief = CrowdBelief(task.scenario, self.porca, task.vehicle, self.belief_params)
