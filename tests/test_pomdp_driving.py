@@ -39,8 +39,9 @@ def particle(car, peds=(), n=20):
     return row[None]
 
 
-def model(rewards=Rewards(), motion="goal", joint=False, upper="goal"):
-    m = CrowdDrivingPOMDP(SC, VEH, joint, ModelParams(motion_model=motion, speed_noise=0.0, upper_bound=upper), rewards)
+def model(rewards=Rewards(), motion="goal", joint=False, upper="goal", wall_front=ModelParams.wall_front):
+    m = CrowdDrivingPOMDP(SC, VEH, joint, ModelParams(motion_model=motion, speed_noise=0.0, upper_bound=upper,
+                                                      wall_front=wall_front), rewards)
     path = np.stack([np.linspace(15, -15, 121), np.full(121, 2.5), np.full(121, math.pi)], 1)
     m.set_context(path, np.array([-15.0, 2.5]), np.zeros((20, len(SC.ped_goals), 2)))
     return m
@@ -83,6 +84,22 @@ def test_a_car_within_the_margin_of_a_wall_may_drive_out_but_not_into_it():
     assert not j.step(particle((12.0, 4.05, math.pi, 0.0)), straight, u)[3][0]  # waiting there
     # Coming from outside the margins, the margin box is what counts.
     assert j.step(particle((12.0, 3.7, math.pi, 1.0)), toward_wall, u)[3][0]  # its body would pass
+
+
+def test_the_margin_ahead_against_walls_is_wall_front():
+    """A car standing with its bumper 0.3 m short of cross-10's north-east block (y = 5.0),
+    heading into it: within the 0.4 m margin ahead every move forward closes in on the wall, a
+    crash; with wall_front 3.7 m (0.1 m ahead) it may creep on, not drive into the wall."""
+    u = np.array([0.5])
+    creep, straight_on = 7 * 3 + ACC, 7 * 3 + CUR
+    standing = particle((12.0, 5.0 - VEH.front - 0.3, math.pi / 2, 0.0))
+    moving = particle((12.0, 5.0 - VEH.front - 0.3, math.pi / 2, 1.5))
+    assert model(joint=True).step(standing, creep, u)[3][0]
+    near = model(joint=True, wall_front=VEH.front + 0.1)
+    assert not near.step(standing, creep, u)[3][0]
+    assert near.step(moving, straight_on, u)[3][0]
+    with pytest.raises(UserError, match="wall_front must be a distance"):
+        make_planner("lets-drive", wall_front=0)
 
 
 def test_leaving_the_map_is_a_crash():
