@@ -75,8 +75,14 @@ class ModelParams:
             raise ValueError(f"leaf_distance must be one of {LEAF_DISTANCES}, got {self.leaf_distance!r}")
         if not (self.dt > 0 and self.n_peds >= 1 and 0 <= self.speed_noise <= 1):
             raise ValueError("ModelParams: dt > 0, n_peds >= 1, speed_noise in [0, 1]")
-        if isinstance(self.wall_front, bool) or not isinstance(self.wall_front, (int, float)) or self.wall_front <= 0:
-            raise ValueError(f"wall_front must be a distance > 0 m, got {self.wall_front!r}")
+        check_distance("wall_front", self.wall_front, positive=True)
+
+
+def check_distance(name: str, value, positive: bool = False) -> None:
+    """Raise a ValueError unless ``value`` is a number of metres >= 0 (> 0 with ``positive``)."""
+    bad = isinstance(value, bool) or not isinstance(value, (int, float)) or value < 0 or (positive and value == 0)
+    if bad:
+        raise ValueError(f"{name} must be a distance {'>' if positive else '>='} 0 m, got {value!r}")
 
 
 SLOTS = ("dt", "speed_noise", "heading_noise", "lookahead", "goal_tolerance", "pos_res", "vel_res", "front", "rear",

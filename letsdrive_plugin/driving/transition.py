@@ -275,12 +275,12 @@ def _building_gap(row, ctx):
 @njit(cache=True)
 def _outcome(row, idx, acc_id, gap_before, ctx):
     """The step's (reward, observation, terminal) once everybody has moved.  The car hits a
-    building when its box with the search's margins (ahead: ``wall_front``) touches one; a car whose box already did
-    before the step (``gap_before``: :func:`_building_gap`) only when it moves closer to it or
-    its own footprint touches it: it may drive out along or away from the wall, where otherwise
-    every action, waiting included, would be a crash.  A rear axle beyond the map square is a
-    crash too (the simulator ends the drive there, "left_map").  The goal region is
-    :func:`.goal.goal_reached`'s."""
+    building when its box with the search's margins (ahead: ``wall_front``) touches one; a
+    car whose box already did before the step (``gap_before``: :func:`_building_gap`) only
+    when it moves closer to it or its own footprint touches it: it may drive out along or
+    away from the wall, where otherwise every action, waiting included, would be a crash.  A
+    rear axle beyond the map square is a crash too (the simulator ends the drive there,
+    "left_map").  The goal region is :func:`.goal.goal_reached`'s."""
     prm, n_peds, path, goal = ctx.prm, ctx.n_peds, ctx.path, ctx.goal
     x, y, yaw, v = row[CAR_X], row[CAR_Y], row[CAR_YAW], row[CAR_V]
     c, s = math.cos(yaw), math.sin(yaw)

@@ -20,7 +20,7 @@ from ..driving.belief import BeliefParams, CrowdBelief
 from ..driving.drive_distance import keeps_goal_in_reach
 from ..driving.intended_path import IntendedPath
 from ..driving.model import CrowdDrivingPOMDP
-from ..driving.params import ModelParams
+from ..driving.params import ModelParams, check_distance
 from ..driving.rewards import Rewards
 from ..physics.porca import PorcaParams
 from ..physics.pursuit import path_target, pursuit_steer
@@ -63,9 +63,7 @@ class POMDPPlannerConfig:
     def __post_init__(self):
         self.model_params()  # a bad name or value fails here, not mid-drive
         for name in ("goal_follow", "shield"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or value < 0:
-                raise ValueError(f"{name} must be a distance >= 0 m, got {value!r}")
+            check_distance(name, getattr(self, name))
 
     def model_params(self, **overrides) -> ModelParams:
         """The crowd-driving model's settings this configuration names."""
