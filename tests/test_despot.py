@@ -185,6 +185,21 @@ def test_a_value_above_the_upper_bound_is_overruled_by_the_default_policy():
     assert plain.stats.overruled == 0
 
 
+class Unknowing(ConstantValue):
+    def value(self, nodes):
+        return np.full(len(nodes), np.nan), np.full(len(nodes), LISTEN)
+
+
+def test_a_nan_value_leaves_the_node_to_the_default_policy():
+    """Guidance that cannot value a node says NaN; the node is bounded as if unguided."""
+    parts = tiger_particles(0.5, 100)
+    plain = Despot(Tiger(), DespotConfig(scenarios=100, trials=4)).search(parts, np.random.default_rng(0))
+    r = Despot(Tiger(), DespotConfig(scenarios=100, trials=4), Unknowing()).search(parts, np.random.default_rng(0))
+    assert r.stats.unvalued == r.stats.nodes == plain.stats.nodes > 1 and r.stats.overruled == 0
+    assert [b.default_value for b in all_nodes(r.root)] == pytest.approx([b.default_value for b in all_nodes(plain.root)])
+    assert r.action == plain.action
+
+
 def test_rocksample_model():
     m = RockSample(7, 8)
     s = np.array([[6, 3, 0b1000], [2, 0, 0b0001], [2, 0, 0b0000], [0, 0, 0]], np.int64)

@@ -273,6 +273,32 @@ def test_value_depth_leaves_the_shallower_nodes_to_rollouts(checkpoint):
         make_planner("lets-drive", checkpoint=str(out), value_depth=-1)
 
 
+def test_value_off_path_leaves_the_nodes_far_from_the_path_to_rollouts(checkpoint):
+    """A node whose car is more than ``value_off_path`` m from its path point (the value net's
+    labels never were) takes the default policy's rollout; the nodes nearer take the net's value."""
+    out, _ = checkpoint
+    from letsdrive_plugin.despot.tree import BeliefNode
+    from letsdrive_plugin.driving.layout import CAR_PATH_INDEX, CAR_X, CAR_Y
+
+    planner = make_planner("lets-drive", checkpoint=str(out), trials=12, upper_bound="zero", value_depth=0,
+                           value_off_path=0.05)
+    planner.reset(_task())
+    planner.act(_obs())
+    tree, nets = planner.solver.tree, planner.nets
+    bounded = [BeliefNode(tree, i) for i in range(tree.n_beliefs) if tree.bf[i, 0] > -np.inf]
+    off = []
+    for b in bounded:
+        state = nets.images([b])[1][0]
+        near = nets.path[int(state[CAR_PATH_INDEX])]
+        off.append(np.hypot(state[CAR_X] - near[0], state[CAR_Y] - near[1]) > 0.05)
+        learned = _net_value(planner, [b]) * b.weight
+        assert (b.default_value != pytest.approx(learned, rel=1e-5)) if off[-1] else \
+            (b.default_value == pytest.approx(learned, rel=1e-5))
+    assert 0 < sum(off) == planner.stats()["unvalued"] < len(bounded)
+    with pytest.raises(UserError, match="value_off_path"):
+        make_planner("lets-drive", checkpoint=str(out), value_off_path=-1.0)
+
+
 def test_a_one_hot_prior_leads_the_first_trials(checkpoint):
     out, _ = checkpoint
     planner = make_planner("lets-drive", checkpoint=str(out), trials=4, value=False)

@@ -99,7 +99,8 @@ class Guidance(Protocol):
 
     def value(self, nodes: list[BeliefNode]) -> tuple[np.ndarray, np.ndarray] | None:
         """(n,) expected values (per scenario, discounted from each node on) and (n,) actions,
-        used as the nodes' lower bounds and default moves."""
+        used as the nodes' lower bounds and default moves; a NaN value leaves that node to the
+        default policy (a state the guidance cannot value)."""
 
 
 @dataclass
@@ -109,6 +110,7 @@ class SearchStats:
     trials: int = 0
     nodes: int = 0
     overruled: int = 0  # new nodes whose learned value exceeded their upper bound (rollouts instead)
+    unvalued: int = 0  # new nodes the guidance gave no value (NaN: rollouts instead)
     max_depth: int = 0
     mean_depth: float = 0.0
     root_lower: float = 0.0
@@ -237,11 +239,14 @@ class Despot:
             values, actions = np.asarray(guided[0], float) * tree.bf[rows, WEIGHT], np.array(guided[1], np.int64)
             # A learned value above the node's upper bound is no lower bound: believed, it would
             # close the node (and, at the root, end the search) on the net's error alone.
+            unvalued = np.isnan(values)
             over = values > uppers
-            if over.any():
-                fallback = self._default_moves(nodes, states, scenarios, cuts, twins, need=over)
-                values[over], actions[over] = fallback[0][over], fallback[1][over]
+            need = unvalued | over
+            if need.any():
+                fallback = self._default_moves(nodes, states, scenarios, cuts, twins, need=need)
+                values[need], actions[need] = fallback[0][need], fallback[1][need]
                 self.stats.overruled += int(over.sum())
+                self.stats.unvalued += int(unvalued.sum())
         else:
             values, actions = self._default_moves(nodes, states, scenarios, cuts, twins)
         set_bounds(tree.bf, tree.bi, nodes.start, self.discounts, values, np.asarray(actions, np.int64), uppers, lam,

@@ -15,6 +15,10 @@ and LeTS-Drive-Imitation, the policy net alone.
   rollouts to those above (the authors' later code queries it at the depth-5 frontier only).
   With ``leaf_distance="drive"`` (any joint planner) each learned value also pays the model's
   detour, the longer forward drive round the buildings that progress along the path misses.
+  ``value_off_path=m`` leaves a node whose car is more than m metres from its path point to the
+  rollouts too: the expert's drives, the value net's labels, kept within 0.3 m of their path,
+  and a car past a turn or out round a pedestrian is in states no label valued (default: no
+  limit).
   The default is d = 2 (the root and its children roll out), not the paper's 0 (every new
   node): the value net learned from collision-free drives cannot see a crash a step ahead,
   and on both map sets the search with rollouts near the root collides far less
@@ -30,6 +34,7 @@ batch is the handful of observation branches of one action rather than all 45 ac
 """
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable
 from dataclasses import replace
@@ -38,7 +43,8 @@ import numpy as np
 
 from ..despot.tree import BLOCK, PARENT, Q_PARENT, START
 from ..driving.actions import ACC, CUR, DEC, acceleration
-from ..driving.layout import CAR_PATH_INDEX, CAR_V, state_history
+from ..driving.layout import CAR_PATH_INDEX, CAR_V, CAR_X, CAR_Y, state_history
+from ..driving.params import check_distance
 from ..features.raster import History, HistoryRaster
 from ..nets.heads import STEER_BINS, VALUE_SCALE, joint_prior
 from ..nets.runtime import NetRunner, checkpoint_layout, load_runner
@@ -54,12 +60,16 @@ class NetGuidance:
     per expansion, over all of its new nodes (``calls`` counts them).  ``detour`` (states (n, D)
     -> (n,)) adds to each node's learned value what valuing progress along the path misses
     (:meth:`~letsdrive_plugin.driving.model.CrowdDrivingPOMDP.detour`): the value net learned
-    from an expert that kept to its path and has never seen a turn overshot."""
+    from an expert that kept to its path and has never seen a turn overshot.  Nodes whose car
+    is more than ``value_off_path`` m from its path point get no learned value (NaN), so the
+    solver rolls them out."""
 
     def __init__(self, net: NetRunner, raster: HistoryRaster, n_peds: int, prior: bool = True, value: bool = True,
-                 value_depth: int = VALUE_DEPTH, detour: Callable[[np.ndarray], np.ndarray] | None = None):
+                 value_depth: int = VALUE_DEPTH, detour: Callable[[np.ndarray], np.ndarray] | None = None,
+                 value_off_path: float = math.inf):
         self.net, self.raster, self.n_peds, self.detour = net, raster, n_peds, detour
         self.use_prior, self.use_value, self.value_depth = prior, value, value_depth
+        self.value_off_path = value_off_path
         self.calls = 0
         self.raster_s = self.nets_s = 0.0  # wall seconds drawing images / in the nets since set_context
         self._last = None
@@ -121,6 +131,9 @@ class NetGuidance:
             value = value.astype(float) * VALUE_SCALE
             if self.detour is not None:
                 value = value + self.detour(states)
+            near = self.path[states[:, CAR_PATH_INDEX].astype(np.int64)]
+            off = np.hypot(states[:, CAR_X] - near[:, 0], states[:, CAR_Y] - near[:, 1]) > self.value_off_path
+            value[off] = np.nan  # the expert's drives kept within 0.3 m of their path: no label out here
             self._last = (key, joint_prior(steer, accel), value)
             self.calls += 1
         return self._last[1], self._last[2]
@@ -140,18 +153,21 @@ class LetsDrive(POMDPPlanner):
     ``value_depth`` is the shallowest depth whose new nodes take the value net's bound."""
 
     def __init__(self, config: POMDPPlannerConfig, checkpoint: str | None = None, prior: bool = True,
-                 value: bool = True, value_depth: int = VALUE_DEPTH):
+                 value: bool = True, value_depth: int = VALUE_DEPTH, value_off_path: float = math.inf):
         super().__init__(True, config)
         if int(value_depth) != value_depth or value_depth < 0:
             raise ValueError(f"value_depth must be a non-negative integer, got {value_depth!r}")
+        check_distance("value_off_path", value_off_path)
         self.net, self.manifest = load_runner(checkpoint)
         self.layout = checkpoint_layout(self.manifest)  # the images the nets were trained on
         self.use_prior, self.use_value, self.value_depth = prior, value, int(value_depth)
+        self.value_off_path = float(value_off_path)
 
     def guidance(self, task: Task) -> NetGuidance:
         self.history = History(self.layout.frames)
         self.nets = NetGuidance(self.net, HistoryRaster(task.scenario, self.layout, task.vehicle), self.params.n_peds,
-                                self.use_prior, self.use_value, self.value_depth, self.model.detour)
+                                self.use_prior, self.use_value, self.value_depth, self.model.detour,
+                                self.value_off_path)
         return self.nets
 
     def observe(self, obs: Observation, path: np.ndarray) -> None:
@@ -199,8 +215,9 @@ class LetsDriveImitation(Planner):
 
 
 def lets_drive(checkpoint: str | None = None, prior: bool = True, value: bool = True, value_depth: int = VALUE_DEPTH,
-               **options) -> LetsDrive:
-    planner = LetsDrive(POMDPPlannerConfig.from_flat(GUIDED_SEARCH, **options), checkpoint, prior, value, value_depth)
+               value_off_path: float = math.inf, **options) -> LetsDrive:
+    planner = LetsDrive(POMDPPlannerConfig.from_flat(GUIDED_SEARCH, **options), checkpoint, prior, value, value_depth,
+                        value_off_path)
     planner.name = "lets-drive" if prior and value else ("lets-drive-prior" if prior else "lets-drive-value")
     return planner
 

@@ -115,7 +115,8 @@ class POMDPPlanner(Planner):
         self.model.set_context(path, self.task.goal, dirs, self.task.goal_heading)
         result = self.solver.search(states, self.rng, self._shield(car))
         s = result.stats
-        self._stats = {"trials": s.trials, "nodes": s.nodes, "overruled": s.overruled, "max_depth": s.max_depth,
+        self._stats = {"trials": s.trials, "nodes": s.nodes, "overruled": s.overruled,
+                       "unvalued": s.unvalued, "max_depth": s.max_depth,
                        "mean_depth": s.mean_depth,
                        "root_lower": s.root_lower, "root_upper": s.root_upper, "search_s": s.time_total,
                        "model_s": s.time_model, "bounds_s": s.time_bounds, "tree_s": s.time_tree}
