@@ -3,7 +3,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from letsdrive_plugin.planners import Command
+from letsdrive_plugin.planners import Command, Planner
 from letsdrive_plugin.sim.crowd import CrowdConfig, preferred_velocities
 from letsdrive_plugin.sim.drive import DriveConfig, run_drive
 from letsdrive_plugin.sim.world import World
@@ -45,6 +45,22 @@ def test_drive_ends_at_the_goal_and_records_the_outcome():
     assert r.outcome == "success" and r.success and r.time_to_goal == r.time
     assert not r.collision and r.decisions > 0
     assert 10.0 < r.time < 40.0
+    assert r.end_goal_m <= 2.0 and r.end_still_s == 0.0 and r.end_ped_m is None
+
+
+class Parked(Planner):
+    def act(self, obs):
+        return Command(0.0, 0.0)
+
+
+def test_a_timeout_records_where_the_car_stood_and_for_how_long():
+    world = World(load_scenario(SHORT.map), SHORT.seed, mirror="none")
+    start = world.goal_distance()
+    world.close()
+    r = run_drive(replace(SHORT, max_time=5.0), Parked())
+    assert r.outcome == "timeout" and r.end_still_s == pytest.approx(5.0)
+    assert r.end_goal_m == pytest.approx(start, abs=1e-3) and 0.0 < r.end_ped_m < 60.0
+    assert r.row()["end_still_s"] == r.end_still_s
 
 
 def test_stop_on_collision_ends_the_drive():

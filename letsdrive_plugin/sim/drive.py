@@ -29,6 +29,7 @@ from .crowd import CrowdConfig
 from .world import StepOutcome, World, check_settings
 
 NEAR_RADIUS = 20.0  # m; "pedestrians near the car" in the drive statistics
+STILL_SPEED = 0.05  # m/s; slower is standing, for the drive's ``end_still_s``
 
 
 @dataclass(frozen=True)
@@ -116,6 +117,11 @@ class DriveResult:
     mean_peds_near: float
     start_arm: int
     goal_arm: int
+    # Where the drive ended, to tell a timeout's kind without replaying it: m from the goal, s
+    # the car had stood (< STILL_SPEED) by then, m to the nearest pedestrian (None: nobody).
+    end_goal_m: float
+    end_still_s: float
+    end_ped_m: float | None
     frames: list[Frame] = field(default_factory=list, repr=False)
     log: list[Decision] = field(default_factory=list, repr=False)
     scenario: Scenario | None = field(default=None, repr=False)  # the map driven, for renders and samples
@@ -179,7 +185,7 @@ def _loop(config: DriveConfig, world: World, planner: Planner, on_step) -> Drive
     stats = DecisionStats()
     frames: list[Frame] = []
     log: list[Decision] = []
-    step, outcome = 0, None
+    step, outcome, moved_at = 0, None, 0.0
     while outcome is None or not outcome.done:
         if step % steps_per_decision == 0:
             obs = world.observation()
@@ -192,6 +198,8 @@ def _loop(config: DriveConfig, world: World, planner: Planner, on_step) -> Drive
             believed = planner.believed_intentions() if config.record else None
         outcome = world.advance(command)
         step += 1
+        if car.v >= STILL_SPEED:
+            moved_at = world.time
         if on_step is not None:
             on_step(world, outcome)
         if log and outcome.new_collision and log[-1].crash_speed is None:
@@ -207,5 +215,7 @@ def _loop(config: DriveConfig, world: World, planner: Planner, on_step) -> Drive
         ped_collisions=ped_hits, building_collisions=building_hits, time=t,
         time_to_goal=t if outcome.status == "success" else None, **stats.summary(),
         path_length=float(world.path_length), start_arm=world.start_arm, goal_arm=world.goal_arm,
+        end_goal_m=round(world.goal_distance(), 3), end_still_s=round(t - moved_at, 6),
+        end_ped_m=round(float(np.hypot(*(crowd.pos - car.as_array()[:2]).T).min()), 3) if len(crowd.pos) else None,
         frames=frames, log=log, scenario=world.scenario,
     )
