@@ -63,6 +63,8 @@ def write_summary(rows: list[dict], out_dir: Path, columns: tuple[str, ...] = CO
     if any(r["planner"] == LETS_DRIVE for r in rows):
         md += ["The paper's claims on these drives: [claims.md](claims.md).", ""]
         _write_claims(rows, out_dir / "claims.md")
+    md += ["Every drive that collided or did not arrive, and how to replay it: [failures.md](failures.md).", ""]
+    (out_dir / "failures.md").write_text("\n".join(failures_markdown(rows)) + "\n")
     md_path, csv_path = out_dir / "summary.md", out_dir / "summary.csv"
     md_path.write_text("\n".join(md + ["![per map set](summary.png)", "", "![per map](summary-maps.png)", ""]))
     if rows:
@@ -74,6 +76,40 @@ def write_summary(rows: list[dict], out_dir: Path, columns: tuple[str, ...] = CO
             w.writeheader()
             w.writerows(csv_rows)
     return md_path, csv_path
+
+
+def replay_command(row: dict) -> str:
+    """The ``letsdrive drive`` line that drives ``row`` again: its crowd size and time limit
+    where they are not the defaults, its planner options as ``--set``."""
+    crowd = dict(part.split("=", 1) for part in row.get("settings", "").split(",")[:2] if "=" in part)
+    flags = [f"--{flag} {crowd[key]}" for key, flag, default in (("peds", "peds", "30"), ("max_time", "max-time", "120"))
+             if crowd.get(key, default) != default]
+    options = ",".join(f"{k}={v}" for k, v in sorted(row.get("planner_config", {}).items()))
+    return " ".join([f"letsdrive drive --map {row['map']} --planner {row['planner']} --seed {row['seed']}", *flags]
+                    + ([f"--set {options}"] if options else []))
+
+
+def failures_markdown(rows: list[dict]) -> list[str]:
+    """One table line per drive that collided or did not arrive, with where it ended."""
+    failed = sorted((r for r in rows if r["collision"] or not r["success"]),
+                    key=lambda r: (r["planner"], r.get("settings", ""), r["map"], r["seed"]))
+
+    def end(r, key):
+        return "-" if r.get(key) is None else f"{r[key]:.1f}"
+
+    md = ["# Failed drives", "",
+          f"{len(failed)} of {len(rows)} drives collided or did not arrive. \"end\": where the drive ended — m from",
+          "the goal, s the car had stood still by then, m to the nearest pedestrian (\"-\": not recorded).",
+          "A drive with a trial budget replays bit for bit; one with a CPU-time budget replays the same",
+          "start, goal and crowd, its searches as fast as the machine allows.", "",
+          "| planner | settings | map | seed | outcome | contacts (building / pedestrian) | time (s) "
+          "| end: from goal (m) | end: standing (s) | end: nearest pedestrian (m) | replay |",
+          "|" + "---|" * 11]
+    for r in failed:
+        md.append(f"| {r['planner']} | {r.get('settings') or '-'} | {r['map']} | {r['seed']} | {r['outcome']} "
+                  f"| {r['building_collisions']} / {r['ped_collisions']} | {r['time']:.1f} | {end(r, 'end_goal_m')} "
+                  f"| {end(r, 'end_still_s')} | {end(r, 'end_ped_m')} | `{replay_command(r)}` |")
+    return md
 
 
 def _claims_sections(rows: list[dict], level: str = "##") -> list[str]:

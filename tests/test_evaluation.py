@@ -282,3 +282,20 @@ def test_value_depth_option_reaches_only_the_planners_with_a_value_net():
     for depth, planners in ((5, ["joint-pomdp"]), (-1, ["lets-drive"])):
         with pytest.raises(UserError, match="--value-depth"):
             value_depths(depth, planners)
+
+
+def test_failures_list_each_failed_drive_with_where_it_ended_and_its_replay():
+    from evaluation.report import failures_markdown
+
+    base = {"planner": "lets-drive", "map": "test-five-arm", "settings": "peds=30,max_time=120,wall_front=3.7",
+            "planner_config": {"wall_front": 3.7}, "building_collisions": 0, "ped_collisions": 0, "time": 120.0}
+    rows = [{**base, "seed": 1, "success": True, "collision": False, "outcome": "success"},
+            {**base, "seed": 2, "success": False, "collision": False, "outcome": "timeout",
+             "end_goal_m": 9.25, "end_still_s": 85.0, "end_ped_m": 3.0},
+            {**base, "seed": 3, "success": True, "collision": True, "outcome": "success", "ped_collisions": 1,
+             "time": 31.0, "settings": "peds=20,max_time=60", "planner_config": {}}]
+    lines = [line for line in failures_markdown(rows) if line.startswith("| lets-drive")]
+    assert len(lines) == 2 and "2 of 3 drives" in "\n".join(failures_markdown(rows))
+    assert "| 2 | timeout | 0 / 0 | 120.0 | 9.2 | 85.0 | 3.0 |" in lines[1]
+    assert "`letsdrive drive --map test-five-arm --planner lets-drive --seed 2 --set wall_front=3.7`" in lines[1]
+    assert "| - | - | - |" in lines[0] and "--seed 3 --peds 20 --max-time 60`" in lines[0]
