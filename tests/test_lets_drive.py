@@ -58,6 +58,17 @@ def test_score_rebuilds_the_validation_split_and_splits_it_by_speed(checkpoint):
     assert shipped["held_out"] == "every drive (another dataset)"
     assert shipped["all"]["samples"] == result["dataset"]["samples"]
     assert sum(b["samples"] for b in shipped["speed_bands_m_s"].values()) == shipped["all"]["samples"]
+    assert shipped["off_path"]["samples"] < shipped["all"]["samples"]  # the expert keeps to its path
+
+
+def test_path_offsets_are_the_cars_distance_from_its_own_path():
+    from training.score import path_offsets
+
+    path = np.array([[0.0, 0.0], [1.0, 0.0], [2.0, 0.0], [0.0, 5.0], [0.0, 6.0]])
+    car = np.zeros((2, 4, 3))
+    car[0, 0, :2], car[1, 0, :2] = (1.0, 0.7), (3.0, 5.0)  # beside its path; past the end of its own
+    offsets = path_offsets({"car_hist": car, "path": path, "path_offsets": np.array([0, 3, 5])})
+    assert offsets == pytest.approx([0.7, 3.0])
 
 
 def test_training_can_start_from_a_checkpoints_weights(checkpoint, tmp_path):

@@ -4,7 +4,8 @@ Training reports one number per head on its validation drives; this asks where t
 come from.  The held-out drives are the checkpoint's own validation split when it was trained
 on this dataset (same hash: the split is rebuilt from the seed and fraction in its manifest),
 else every drive.  Scores are given per band of the car's speed at the decision (a net that
-cannot tell the car's heading or motion from its images would lose steering at a standstill),
+cannot tell the car's heading or motion from its images would lose steering at a standstill)
+and, apart, on the decisions whose car was off its path (the states a search's swerves reach),
 with steering within one 5-degree bin beside the exact class (a neighbouring bin steers 5
 degrees off), and, apart, the value on the drives with a collision, which training
 leaves out of the value labels as the authors did: a search that bounds its new nodes with a
@@ -22,6 +23,7 @@ from .dataset import dataset_layout, drives_of, images_in, load_samples
 from .train import dataset_hash, split_by_drive
 
 SPEED_BANDS = ((0.0, 0.05), (0.05, 0.5), (0.5, 1.0), (1.0, float("inf")))  # m/s; [lo, hi)
+OFF_PATH = 0.5  # m from the intended path; the expert's drives stay within about 0.3 m
 CHUNK = 2048  # samples per forward pass (9 x 32 x 32 float32 images: 75 MB)
 
 
@@ -60,6 +62,13 @@ def predict(net, samples: dict[str, np.ndarray], idx: np.ndarray) -> tuple[np.nd
     return tuple(np.concatenate(p) if p else np.zeros(0) for p in out)
 
 
+def path_offsets(samples: dict[str, np.ndarray]) -> np.ndarray:
+    """(n,) m from each sample's car (rear axle) to the nearest point of its intended path."""
+    car, path, cuts = samples["car_hist"][:, 0, :2], samples["path"], samples["path_offsets"]
+    return np.array([np.hypot(*(path[a:b] - xy).T).min() if b > a else 0.0
+                     for xy, a, b in zip(car, cuts[:-1], cuts[1:])])
+
+
 def _scores(samples, idx, steer, accel, value) -> dict:
     if not len(idx):
         return {"samples": 0, **dict.fromkeys(("steer_top1", "steer_within_one_bin", "accel_top1", "value_mae",
@@ -73,8 +82,8 @@ def _scores(samples, idx, steer, accel, value) -> dict:
 
 
 def score(data: Path, checkpoint: str | None = None) -> dict:
-    """The checkpoint's scores on ``data``'s held-out drives: ``all`` and per speed band
-    (collision-free drives), ``collision_drives`` (the value there above all)."""
+    """The checkpoint's scores on ``data``'s held-out drives: ``all``, per speed band and
+    ``off_path`` (collision-free drives), ``collision_drives`` (the value there above all)."""
     from letsdrive_plugin.nets.checkpoint import load_checkpoint
     from letsdrive_plugin.nets.runtime import checkpoint_layout
 
@@ -90,15 +99,18 @@ def score(data: Path, checkpoint: str | None = None) -> dict:
     for lo, hi in SPEED_BANDS:
         m = (speed >= lo) & (speed < hi)
         bands[f"[{lo:g}, {hi:g})"] = _scores(samples, safe[m], steer[m], accel[m], value[m])
+    off = path_offsets(samples)[safe] > OFF_PATH
     return {"checkpoint": str(checkpoint or "shipped"), "data": str(data), "held_out": "validation drives" if same_data
             else "every drive (another dataset)", "all": _scores(samples, safe, steer, accel, value),
-            "speed_bands_m_s": bands, "collision_drives": _scores(samples, crashed, *predict(net, samples, crashed))}
+            "speed_bands_m_s": bands, "off_path": _scores(samples, safe[off], steer[off], accel[off], value[off]),
+            "collision_drives": _scores(samples, crashed, *predict(net, samples, crashed))}
 
 
 def markdown(result: dict) -> str:
     head = ("samples", "steer_top1", "steer_within_one_bin", "accel_top1", "value_mae", "value_label_mean",
             "value_predicted_mean")
     rows = [("all", result["all"]), *((f"speed {k} m/s", v) for k, v in result["speed_bands_m_s"].items()),
+            (f"car > {OFF_PATH:g} m off its path", result["off_path"]),
             ("drives with a collision", result["collision_drives"])]
 
     def cell(x):

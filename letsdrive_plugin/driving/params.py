@@ -80,7 +80,8 @@ class ModelParams:
 
 def check_distance(name: str, value, positive: bool = False) -> None:
     """Raise a ValueError unless ``value`` is a number of metres >= 0 (> 0 with ``positive``)."""
-    bad = isinstance(value, bool) or not isinstance(value, (int, float)) or value < 0 or (positive and value == 0)
+    bad = (isinstance(value, bool) or not isinstance(value, (int, float)) or value != value or value < 0
+           or (positive and value == 0))
     if bad:
         raise ValueError(f"{name} must be a distance {'>' if positive else '>='} 0 m, got {value!r}")
 
