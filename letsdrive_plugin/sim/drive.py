@@ -215,7 +215,7 @@ def _loop(config: DriveConfig, world: World, planner: Planner, on_step) -> Drive
         ped_collisions=ped_hits, building_collisions=building_hits, time=t,
         time_to_goal=t if outcome.status == "success" else None, **stats.summary(),
         path_length=float(world.path_length), start_arm=world.start_arm, goal_arm=world.goal_arm,
-        end_goal_m=round(world.goal_distance(), 3), end_still_s=round(t - moved_at, 6),
+        end_goal_m=round(world.goal_distance(), 3), end_still_s=round(world.time - moved_at, 6),
         end_ped_m=round(float(np.hypot(*(crowd.pos - car.as_array()[:2]).T).min()), 3) if len(crowd.pos) else None,
         frames=frames, log=log, scenario=world.scenario,
     )
