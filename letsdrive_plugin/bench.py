@@ -151,14 +151,16 @@ def bench_memory(drives: int, every: int = 100, map_names: tuple[str, ...] = ("c
 
 
 def bench_planner(planner: str, scenarios: int, motion: str, seconds: float = 15.0, peds: int = 20,
-                  map_name: str = "cross-10", checkpoint: str | None = None, search: str | None = None) -> dict:
-    from .planners import make_planner, planner_options
+                  map_name: str = "cross-10", checkpoint: str | None = None, search: str | None = None,
+                  settings: str | None = None) -> dict:
+    """``settings``: more planner options, as ``--set NAME=VALUE,...``."""
+    from .planners import make_planner, planner_options, with_settings
     from .sim.crowd import CrowdConfig
     from .sim.drive import DriveConfig, run_drive
 
     lazy = {} if search is None else {"lazy": search == "lazy"}
-    inner = make_planner(planner, scenarios=scenarios, motion_model=motion, **lazy,
-                         **planner_options(planner, checkpoint=checkpoint))
+    options = {"scenarios": scenarios, "motion_model": motion, **lazy, **planner_options(planner, checkpoint=checkpoint)}
+    inner = make_planner(planner, **with_settings(options, settings))
     stats: list[dict] = []
     walls: list[float] = []
     act = inner.act
@@ -420,6 +422,8 @@ def main(argv: list[str]) -> int:
     pl.add_argument("--seconds", type=float, default=15.0, help="simulated seconds of the timed drive")
     pl.add_argument("--search", default=None, choices=("lazy", "eager"),
                     help="bound new nodes lazily or all at expansion (default: the planner's own)")
+    pl.add_argument("--set", default=None, metavar="NAME=VALUE,...", dest="settings",
+                    help="more planner options, as for letsdrive drive")
     pl.add_argument("--json", action="store_true", help="print the result as one JSON line")
     ha = sub.add_parser("hybrid-astar", help="Hybrid A* planning time over all shipped maps")
     ha.add_argument("--json", action="store_true", help="print the result as one JSON line")
@@ -477,7 +481,7 @@ def main(argv: list[str]) -> int:
         if args.scenarios < 1 or args.seconds <= 0:
             p.error("--scenarios must be >= 1 and --seconds > 0")
         out = bench_planner(args.planner, args.scenarios, args.motion, args.seconds, checkpoint=args.checkpoint,
-                            search=args.search)
+                            search=args.search, settings=args.settings)
         text = (f"{args.planner} K={args.scenarios} {args.motion}: {out['decisions_per_s']:.1f} decisions/s, "
                 f"{out['trials_per_decision']:.0f} trials/decision, p95 {out['decision_wall_p95_s']:.3f} s")
     elif args.what == "hybrid-astar":
