@@ -39,9 +39,10 @@ def particle(car, peds=(), n=20):
     return row[None]
 
 
-def model(rewards=Rewards(), motion="goal", joint=False, upper="goal", wall_front=ModelParams.wall_front):
+def model(rewards=Rewards(), motion="goal", joint=False, upper="goal", wall_front=ModelParams.wall_front,
+          ped_margin="always"):
     m = CrowdDrivingPOMDP(SC, VEH, joint, ModelParams(motion_model=motion, speed_noise=0.0, upper_bound=upper,
-                                                      wall_front=wall_front), rewards)
+                                                      wall_front=wall_front, ped_margin=ped_margin), rewards)
     path = np.stack([np.linspace(15, -15, 121), np.full(121, 2.5), np.full(121, math.pi)], 1)
     m.set_context(path, np.array([-15.0, 2.5]), np.zeros((20, len(SC.ped_goals), 2)))
     return m
@@ -100,6 +101,25 @@ def test_the_margin_ahead_against_walls_is_wall_front():
     assert near.step(moving, straight_on, u)[3][0]
     with pytest.raises(UserError, match="wall_front must be a distance"):
         make_planner("lets-drive", wall_front=0)
+
+
+def test_ped_margin_closing_charges_only_the_cars_own_approach():
+    """A pedestrian standing 1.25 m beside the axis of a car driving west at 0.5 m/s: inside the
+    box's margin (1.05 + 0.25 m), clear of its footprint (0.95 + 0.25 m).  Always a crash by
+    default; with "closing", driving straight on is not (the box keeps its distance), steering
+    toward her is, and so is a pedestrian touching the footprint."""
+    u = np.array([0.5])
+    stop = len(SC.ped_goals)
+    beside = particle((0.0, 2.5, math.pi, 0.5), [(-1.5, 2.5 - 1.25, 0.0, stop, 0)])
+    touching = particle((0.0, 2.5, math.pi, 0.5), [(-1.5, 2.5 - 1.1, 0.0, stop, 0)])
+    straight, toward = 7 * 3 + CUR, 14 * 3 + CUR
+    assert model(joint=True).step(beside, straight, u)[3][0]
+    closing = model(joint=True, ped_margin="closing")
+    assert not closing.step(beside, straight, u)[3][0]
+    assert closing.step(beside, toward, u)[3][0]
+    assert closing.step(touching, straight, u)[3][0]
+    with pytest.raises(UserError, match="ped_margin must be one of"):
+        make_planner("joint-pomdp", ped_margin="never")
 
 
 def test_leaving_the_map_is_a_crash():

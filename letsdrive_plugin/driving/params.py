@@ -17,6 +17,7 @@ from .rewards import Rewards
 MOTION_MODELS = ("goal", "porca")
 UPPER_BOUNDS = ("goal", "zero")
 LEAF_DISTANCES = ("path", "drive")
+PED_MARGINS = ("always", "closing")
 
 
 @dataclass(frozen=True)
@@ -45,7 +46,11 @@ class ModelParams:
     reward, the authors' RSS code's trivial bound, which never meets a learned value).
     leaf_distance: the progress left at a leaf, "path" (the intended path from the car's
     nearest point on it) or "drive" (that, or the shortest forward drive around the buildings
-    where longer: :mod:`.drive_distance`)."""
+    where longer: :mod:`.drive_distance`).  ped_margin: when a pedestrian within the box's
+    margins is a crash, "always" (the car moving) or "closing" (only where the car's own move
+    brought the box nearer to her, or her disc touches the car's footprint: walkers pressing
+    against the side of a standing car, whose way the car blocks, otherwise make every move a
+    crash and the car waits for them while they wait for it)."""
 
     dt: float = 0.3
     n_peds: int = 20
@@ -65,6 +70,7 @@ class ModelParams:
     motion_model: str = "porca"
     upper_bound: str = "goal"
     leaf_distance: str = "path"
+    ped_margin: str = "always"
 
     def __post_init__(self):
         if self.motion_model not in MOTION_MODELS:
@@ -73,6 +79,8 @@ class ModelParams:
             raise ValueError(f"upper_bound must be one of {UPPER_BOUNDS}, got {self.upper_bound!r}")
         if self.leaf_distance not in LEAF_DISTANCES:
             raise ValueError(f"leaf_distance must be one of {LEAF_DISTANCES}, got {self.leaf_distance!r}")
+        if self.ped_margin not in PED_MARGINS:
+            raise ValueError(f"ped_margin must be one of {PED_MARGINS}, got {self.ped_margin!r}")
         if not (self.dt > 0 and self.n_peds >= 1 and 0 <= self.speed_noise <= 1):
             raise ValueError("ModelParams: dt > 0, n_peds >= 1, speed_noise in [0, 1]")
         check_distance("wall_front", self.wall_front, positive=True)
@@ -89,7 +97,7 @@ def check_distance(name: str, value, positive: bool = False) -> None:
 SLOTS = ("dt", "speed_noise", "heading_noise", "lookahead", "goal_tolerance", "pos_res", "vel_res", "front", "rear",
          "half_width", "in_front", "stop_dist", "slow_dist", "crash", "crash_base", "time", "accel", "path_weight",
          "wheelbase", "max_steer", "max_speed", "max_accel", "ped_radius", "gamma", "charge_accelerate",
-         "body_front", "body_rear", "body_half_width", "wall_front")
+         "body_front", "body_rear", "body_half_width", "wall_front", "ped_margin_closing")
 
 K_DT = SLOTS.index("dt")
 K_NOISE = SLOTS.index("speed_noise")
@@ -118,6 +126,7 @@ K_GAMMA = SLOTS.index("gamma")
 K_ACC_UP = SLOTS.index("charge_accelerate")  # 1.0 charges Accelerate too
 K_BODY_FRONT, K_BODY_REAR, K_BODY_HW = (SLOTS.index(n) for n in ("body_front", "body_rear", "body_half_width"))
 K_WALL_FRONT = SLOTS.index("wall_front")
+K_PED_CLOSING = SLOTS.index("ped_margin_closing")  # 1.0: ped_margin="closing"
 
 
 def pack(params: ModelParams, rewards: Rewards, vehicle: VehicleParams, ped_radius: float, gamma: float) -> np.ndarray:
@@ -133,7 +142,7 @@ def pack(params: ModelParams, rewards: Rewards, vehicle: VehicleParams, ped_radi
         "max_accel": vehicle.max_accel, "ped_radius": ped_radius, "gamma": gamma,
         "charge_accelerate": float(rewards.charge_accelerate),
         "body_front": vehicle.front, "body_rear": vehicle.rear, "body_half_width": vehicle.half_width,
-        "wall_front": p.wall_front,
+        "wall_front": p.wall_front, "ped_margin_closing": float(p.ped_margin == "closing"),
     }
     if set(values) != set(SLOTS):
         raise AssertionError(f"pack() and SLOTS disagree: {sorted(set(values) ^ set(SLOTS))}")

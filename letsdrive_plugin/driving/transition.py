@@ -66,6 +66,7 @@ from .params import (
     K_MAX_STEER,
     K_NOISE,
     K_PATH,
+    K_PED_CLOSING,
     K_PED_R,
     K_POS,
     K_REAR,
@@ -273,12 +274,26 @@ def _building_gap(row, ctx):
 
 
 @njit(cache=True)
-def _outcome(row, idx, acc_id, gap_before, ctx):
+def _box_gap_sq(px, py, x, y, c, s, front, rear, half_width):
+    """Squared distance (m^2) from (px, py) to the box [-rear, front] x [-half_width,
+    half_width] about (x, y) heading (c, s) = (cos, sin) of the yaw."""
+    dx, dy = px - x, py - y
+    lon, lat = c * dx + s * dy, -s * dx + c * dy
+    ex = max(lon - front, -rear - lon, 0.0)
+    ey = max(abs(lat) - half_width, 0.0)
+    return ex * ex + ey * ey
+
+
+@njit(cache=True)
+def _outcome(row, idx, acc_id, gap_before, car_before, ctx):
     """The step's (reward, observation, terminal) once everybody has moved.  The car hits a
     building when its box with the search's margins (ahead: ``wall_front``) touches one; a
     car whose box already did before the step (``gap_before``: :func:`_building_gap`) only
     when it moves closer to it or its own footprint touches it: it may drive out along or
-    away from the wall, where otherwise every action, waiting included, would be a crash.  A
+    away from the wall, where otherwise every action, waiting included, would be a crash.
+    A moving car hits a pedestrian whose disc touches the box; with ``ped_margin="closing"``
+    only if the car's own move (from ``car_before``, its (x, y, yaw) before the step) brought
+    the box nearer to her or her disc touches the car's footprint.  A
     rear axle beyond the map square is a crash too (the simulator ends the drive there,
     "left_map").  The goal region is :func:`.goal.goal_reached`'s."""
     prm, n_peds, path, goal = ctx.prm, ctx.n_peds, ctx.path, ctx.goal
@@ -298,15 +313,20 @@ def _outcome(row, idx, acc_id, gap_before, ctx):
     else:
         crash = hits_building(x, y, yaw, prm[K_WALL_FRONT], prm[K_REAR], prm[K_HW], ctx.grid)
     if not crash and v > 1e-3:
+        r2, closing = prm[K_PED_R] * prm[K_PED_R], prm[K_PED_CLOSING] > 0.0
+        c0, s0 = math.cos(car_before[2]), math.sin(car_before[2])
         for j in range(n_peds):
             b = CAR_COLS + PED_COLS * j
             if int(row[b + PED_INTENTION]) == EMPTY:
                 continue
-            dx, dy = row[b + PED_X] - x, row[b + PED_Y] - y
-            lon, lat = c * dx + s * dy, -s * dx + c * dy
-            ex = max(lon - prm[K_FRONT], -prm[K_REAR] - lon, 0.0)
-            ey = max(abs(lat) - prm[K_HW], 0.0)
-            if ex * ex + ey * ey < prm[K_PED_R] * prm[K_PED_R]:
+            px, py = row[b + PED_X], row[b + PED_Y]
+            gap = _box_gap_sq(px, py, x, y, c, s, prm[K_FRONT], prm[K_REAR], prm[K_HW])
+            if gap >= r2:
+                continue
+            if (not closing
+                    or gap < _box_gap_sq(px, py, car_before[0], car_before[1], c0, s0, prm[K_FRONT], prm[K_REAR],
+                                         prm[K_HW]) - 1e-9
+                    or _box_gap_sq(px, py, x, y, c, s, prm[K_BODY_FRONT], prm[K_BODY_REAR], prm[K_BODY_HW]) < r2):
                 crash = True
                 break
     if crash:
@@ -322,11 +342,12 @@ def advance(row, action, u, ctx):
     noise = _uniforms(u, 2 + 2 * ctx.n_peds)
     targets, walking = _walk_targets(row, noise, ctx)
     gap_before = _building_gap(row, ctx)
+    car_before = (row[CAR_X], row[CAR_Y], row[CAR_YAW])
     idx, acc_id = _move_car(row, action, noise, ctx)
     if ctx.porca:  # attentive pedestrians by PORCA; the distracted ones walk on below
         _porca_pedestrians(row, ctx, ctx.prm[K_DT])
     _walk(row, targets, walking, ctx)
-    return _outcome(row, idx, acc_id, gap_before, ctx)
+    return _outcome(row, idx, acc_id, gap_before, car_before, ctx)
 
 
 @njit(cache=True)
@@ -360,6 +381,7 @@ def step_every_action(states, randoms, n_actions, ctx):
         noise = _uniforms(randoms[i], 2 + 2 * ctx.n_peds)
         targets, walking = _walk_targets(states[i], noise, ctx)
         gap_before = _building_gap(states[i], ctx)
+        car_before = (states[i, CAR_X], states[i, CAR_Y], states[i, CAR_YAW])
         pos, vel, pref, slots = _crowd(states[i], ctx)
         m = slots.shape[0]
         if ctx.porca:
@@ -382,5 +404,5 @@ def step_every_action(states, randoms, n_actions, ctx):
                     moved[q, 0], moved[q, 1] = pos[q, 0] + vx * dt, pos[q, 1] + vy * dt
                 _place_attentive(row, slots, moved)
             _walk(row, targets, walking, ctx)
-            rewards[a, i], obs[a, i], term[a, i] = _outcome(row, idx, acc_id, gap_before, ctx)
+            rewards[a, i], obs[a, i], term[a, i] = _outcome(row, idx, acc_id, gap_before, car_before, ctx)
     return nxt, rewards, obs, term

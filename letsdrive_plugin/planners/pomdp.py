@@ -40,7 +40,8 @@ class POMDPPlannerConfig:
     decisions per second.  replan_offset: m off the path that triggers a new Hybrid A*
     search.  motion_model: "porca" or "goal" inside the tree.  upper_bound: the new nodes'
     upper bound, "goal" or "zero", leaf_distance: the progress left at a leaf, "path" or
-    "drive", and wall_front: m, the front of the search's box against buildings
+    "drive", ped_margin: when a pedestrian in the box's margins is a crash, "always" or
+    "closing", and wall_front: m, the front of the search's box against buildings
     (:class:`~letsdrive_plugin.driving.params.ModelParams`).
     goal_follow: m from the goal point within which a joint-action planner steers along the
     path and takes only its acceleration from the search (the authors' RSS LeTS-Drive: 10 m;
@@ -56,6 +57,7 @@ class POMDPPlannerConfig:
     motion_model: str = "porca"
     upper_bound: str = "goal"
     leaf_distance: str = "path"
+    ped_margin: str = "always"
     wall_front: float = ModelParams.wall_front
     goal_follow: float = 0.0
     shield: float = 0.0
@@ -68,7 +70,8 @@ class POMDPPlannerConfig:
     def model_params(self, **overrides) -> ModelParams:
         """The crowd-driving model's settings this configuration names."""
         return ModelParams(motion_model=self.motion_model, upper_bound=self.upper_bound,
-                           leaf_distance=self.leaf_distance, wall_front=self.wall_front, **overrides)
+                           leaf_distance=self.leaf_distance, ped_margin=self.ped_margin, wall_front=self.wall_front,
+                           **overrides)
 
     @classmethod
     def from_flat(cls, base: DespotConfig = DRIVING_SEARCH, **options) -> "POMDPPlannerConfig":
