@@ -314,7 +314,7 @@ def _outcome(row, idx, acc_id, gap_before, car_before, ctx):
         crash = hits_building(x, y, yaw, prm[K_WALL_FRONT], prm[K_REAR], prm[K_HW], ctx.grid)
     if not crash and v > 1e-3:
         r2, closing = prm[K_PED_R] * prm[K_PED_R], prm[K_PED_CLOSING] > 0.0
-        c0, s0 = math.cos(car_before[2]), math.sin(car_before[2])
+        c0, s0 = (math.cos(car_before[2]), math.sin(car_before[2])) if closing else (1.0, 0.0)
         for j in range(n_peds):
             b = CAR_COLS + PED_COLS * j
             if int(row[b + PED_INTENTION]) == EMPTY:
