@@ -20,7 +20,7 @@ from numba import njit
 
 from sumo_scenarios.geometry import ClearanceGrid, Obstacles
 
-from ..physics.collision import footprint_clearance, hits_building
+from ..physics.collision import box_gap_sq, footprint_clearance, hits_building
 from ..physics.porca import (
     crowd_constraints,
     crowd_step,
@@ -274,17 +274,6 @@ def _building_gap(row, ctx):
 
 
 @njit(cache=True)
-def _box_gap_sq(px, py, x, y, c, s, front, rear, half_width):
-    """Squared distance (m^2) from (px, py) to the box [-rear, front] x [-half_width,
-    half_width] about (x, y) heading (c, s) = (cos, sin) of the yaw."""
-    dx, dy = px - x, py - y
-    lon, lat = c * dx + s * dy, -s * dx + c * dy
-    ex = max(lon - front, -rear - lon, 0.0)
-    ey = max(abs(lat) - half_width, 0.0)
-    return ex * ex + ey * ey
-
-
-@njit(cache=True)
 def _outcome(row, idx, acc_id, gap_before, car_before, ctx):
     """The step's (reward, observation, terminal) once everybody has moved.  The car hits a
     building when its box with the search's margins (ahead: ``wall_front``) touches one; a
@@ -320,13 +309,13 @@ def _outcome(row, idx, acc_id, gap_before, car_before, ctx):
             if int(row[b + PED_INTENTION]) == EMPTY:
                 continue
             px, py = row[b + PED_X], row[b + PED_Y]
-            gap = _box_gap_sq(px, py, x, y, c, s, prm[K_FRONT], prm[K_REAR], prm[K_HW])
+            gap = box_gap_sq(px, py, x, y, c, s, prm[K_FRONT], prm[K_REAR], prm[K_HW])
             if gap >= r2:
                 continue
             if (not closing
-                    or gap < _box_gap_sq(px, py, car_before[0], car_before[1], c0, s0, prm[K_FRONT], prm[K_REAR],
+                    or gap < box_gap_sq(px, py, car_before[0], car_before[1], c0, s0, prm[K_FRONT], prm[K_REAR],
                                          prm[K_HW]) - 1e-9
-                    or _box_gap_sq(px, py, x, y, c, s, prm[K_BODY_FRONT], prm[K_BODY_REAR], prm[K_BODY_HW]) < r2):
+                    or box_gap_sq(px, py, x, y, c, s, prm[K_BODY_FRONT], prm[K_BODY_REAR], prm[K_BODY_HW]) < r2):
                 crash = True
                 break
     if crash:

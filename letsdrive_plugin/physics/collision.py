@@ -17,17 +17,23 @@ OUTLINE_STEP = 0.5  # m between tested outline points (the authors' OBS_LINE_STE
 
 
 @njit(cache=True)
+def box_gap_sq(px, py, x, y, c, s, front, rear, half_width):
+    """Squared distance (m^2) from (px, py) to the footprint [-rear, front] x [-half_width,
+    half_width] about (x, y) heading (c, s) = (cos, sin) of the yaw; 0 inside it."""
+    dx, dy = px - x, py - y
+    lon, lat = c * dx + s * dy, -s * dx + c * dy
+    ex = max(lon - front, -rear - lon, 0.0)
+    ey = max(abs(lat) - half_width, 0.0)
+    return ex * ex + ey * ey
+
+
+@njit(cache=True)
 def pedestrians_hit(x, y, yaw, front, rear, half_width, ped_pos, ped_radius):
     """Indices of the pedestrians whose disc overlaps the footprint of the car at (x, y, yaw)."""
     c, s = math.cos(yaw), math.sin(yaw)
     hits = []
     for i in range(ped_pos.shape[0]):
-        dx, dy = ped_pos[i, 0] - x, ped_pos[i, 1] - y
-        lon = c * dx + s * dy
-        lat = -s * dx + c * dy
-        ex = max(lon - front, -rear - lon, 0.0)
-        ey = max(abs(lat) - half_width, 0.0)
-        if ex * ex + ey * ey < ped_radius * ped_radius:
+        if box_gap_sq(ped_pos[i, 0], ped_pos[i, 1], x, y, c, s, front, rear, half_width) < ped_radius * ped_radius:
             hits.append(i)
     return hits
 

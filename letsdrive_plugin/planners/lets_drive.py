@@ -131,9 +131,10 @@ class NetGuidance:
             value = value.astype(float) * VALUE_SCALE
             if self.detour is not None:
                 value = value + self.detour(states)
-            near = self.path[states[:, CAR_PATH_INDEX].astype(np.int64)]
-            off = np.hypot(states[:, CAR_X] - near[:, 0], states[:, CAR_Y] - near[:, 1]) > self.value_off_path
-            value[off] = np.nan  # the expert's drives kept within 0.3 m of their path: no label out here
+            if self.use_value and self.value_off_path < math.inf:
+                near = self.path[states[:, CAR_PATH_INDEX].astype(np.int64)]
+                off = np.hypot(states[:, CAR_X] - near[:, 0], states[:, CAR_Y] - near[:, 1]) > self.value_off_path
+                value[off] = np.nan  # the expert's drives kept within 0.3 m of their path: no label out here
             self._last = (key, joint_prior(steer, accel), value)
             self.calls += 1
         return self._last[1], self._last[2]

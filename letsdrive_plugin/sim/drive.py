@@ -160,8 +160,13 @@ class DecisionStats:
                 "mean_peds_near": float(np.mean(self.near)) if self.near else 0.0}
 
 
+def ped_distances(ped_pos: np.ndarray, car: np.ndarray) -> np.ndarray:
+    """(N,) m from the car's rear axle (car: x, y, ...) to each pedestrian (N, 2)."""
+    return np.hypot(*(ped_pos - car[:2]).T)
+
+
 def peds_near(ped_pos: np.ndarray, car: np.ndarray) -> int:
-    return int(np.sum(np.hypot(*(ped_pos - car[:2]).T) < NEAR_RADIUS))
+    return int(np.sum(ped_distances(ped_pos, car) < NEAR_RADIUS))
 
 
 def run_drive(config: DriveConfig, planner: Planner | None = None,
@@ -216,6 +221,6 @@ def _loop(config: DriveConfig, world: World, planner: Planner, on_step) -> Drive
         time_to_goal=t if outcome.status == "success" else None, **stats.summary(),
         path_length=float(world.path_length), start_arm=world.start_arm, goal_arm=world.goal_arm,
         end_goal_m=round(world.goal_distance(), 3), end_still_s=round(world.time - moved_at, 6),
-        end_ped_m=round(float(np.hypot(*(crowd.pos - car.as_array()[:2]).T).min()), 3) if len(crowd.pos) else None,
+        end_ped_m=round(float(ped_distances(crowd.pos, car.as_array()).min()), 3) if len(crowd.pos) else None,
         frames=frames, log=log, scenario=world.scenario,
     )
