@@ -80,13 +80,16 @@ def write_summary(rows: list[dict], out_dir: Path, columns: tuple[str, ...] = CO
 
 def replay_command(row: dict) -> str:
     """The ``letsdrive drive`` line that drives ``row`` again: its crowd size and time limit
-    where they are not the defaults, its planner options as ``--set``."""
+    where they are not the defaults, its crowd's other settings as ``--crowd``, its planner
+    options as ``--set``."""
     crowd = dict(part.split("=", 1) for part in row.get("settings", "").split(",")[:2] if "=" in part)
     flags = [f"--{flag} {crowd[key]}" for key, flag, default in (("peds", "peds", "30"), ("max_time", "max-time", "120"))
              if crowd.get(key, default) != default]
-    options = ",".join(f"{k}={v}" for k, v in sorted(row.get("planner_config", {}).items()))
-    return " ".join([f"letsdrive drive --map {row['map']} --planner {row['planner']} --seed {row['seed']}", *flags]
-                    + ([f"--set {options}"] if options else []))
+    for flag, key in (("--crowd", "crowd_config"), ("--set", "planner_config")):
+        options = ",".join(f"{k}={str(v).lower() if isinstance(v, bool) else v}"
+                           for k, v in sorted(row.get(key, {}).items()))
+        flags += [f"{flag} {options}"] if options else []
+    return " ".join([f"letsdrive drive --map {row['map']} --planner {row['planner']} --seed {row['seed']}", *flags])
 
 
 def failures_markdown(rows: list[dict]) -> list[str]:

@@ -37,7 +37,11 @@ class ModelParams:
     Buildings do not step into the car's way as pedestrians may, so their margin ahead need
     not be the pedestrians' 0.4 m: with it, a car whose bumper came within 0.4 m of the wall
     where its goal arm bends found every forward move a crash (each brings the bumper closer)
-    and stood 3 m from its goal.  in_front_deg / stop_dist / slow_dist: the smart rollout
+    and stood 3 m from its goal.  wall_creep: a car inside the margin ahead that moves closer to
+    the building crashes only once its own footprint comes nearer than this (m); inf (default):
+    any move closer is a crash, and a car that stopped with its bumper inside the margin where
+    the way on first closes on the wall (a corner it must turn past) has no move left.
+    in_front_deg / stop_dist / slow_dist: the smart rollout
     policy; it brakes when the gap ahead of the bumper is below the braking distance plus
     ``stop_dist`` and holds 0.5-1.0 m/s within ``slow_dist`` more (the authors' fixed 3.5 / 5 m
     froze the car in our crowds).  motion_model: "porca" (default: on 4 drives 4 successes against 2 for "goal",
@@ -64,6 +68,7 @@ class ModelParams:
     rear: float = 0.9
     half_width: float = 1.05
     wall_front: float = 4.0
+    wall_creep: float = math.inf
     in_front_deg: float = 70.0
     stop_dist: float = 0.5
     slow_dist: float = 2.0
@@ -84,6 +89,7 @@ class ModelParams:
         if not (self.dt > 0 and self.n_peds >= 1 and 0 <= self.speed_noise <= 1):
             raise ValueError("ModelParams: dt > 0, n_peds >= 1, speed_noise in [0, 1]")
         check_distance("wall_front", self.wall_front, positive=True)
+        check_distance("wall_creep", self.wall_creep)
 
 
 def check_distance(name: str, value, positive: bool = False) -> None:
@@ -97,7 +103,7 @@ def check_distance(name: str, value, positive: bool = False) -> None:
 SLOTS = ("dt", "speed_noise", "heading_noise", "lookahead", "goal_tolerance", "pos_res", "vel_res", "front", "rear",
          "half_width", "in_front", "stop_dist", "slow_dist", "crash", "crash_base", "time", "accel", "path_weight",
          "wheelbase", "max_steer", "max_speed", "max_accel", "ped_radius", "gamma", "charge_accelerate",
-         "body_front", "body_rear", "body_half_width", "wall_front", "ped_margin_closing")
+         "body_front", "body_rear", "body_half_width", "wall_front", "wall_creep", "ped_margin_closing")
 
 K_DT = SLOTS.index("dt")
 K_NOISE = SLOTS.index("speed_noise")
@@ -126,6 +132,7 @@ K_GAMMA = SLOTS.index("gamma")
 K_ACC_UP = SLOTS.index("charge_accelerate")  # 1.0 charges Accelerate too
 K_BODY_FRONT, K_BODY_REAR, K_BODY_HW = (SLOTS.index(n) for n in ("body_front", "body_rear", "body_half_width"))
 K_WALL_FRONT = SLOTS.index("wall_front")
+K_WALL_CREEP = SLOTS.index("wall_creep")
 K_PED_CLOSING = SLOTS.index("ped_margin_closing")  # 1.0: ped_margin="closing"
 
 
@@ -142,7 +149,7 @@ def pack(params: ModelParams, rewards: Rewards, vehicle: VehicleParams, ped_radi
         "max_accel": vehicle.max_accel, "ped_radius": ped_radius, "gamma": gamma,
         "charge_accelerate": float(rewards.charge_accelerate),
         "body_front": vehicle.front, "body_rear": vehicle.rear, "body_half_width": vehicle.half_width,
-        "wall_front": p.wall_front, "ped_margin_closing": float(p.ped_margin == "closing"),
+        "wall_front": p.wall_front, "wall_creep": p.wall_creep, "ped_margin_closing": float(p.ped_margin == "closing"),
     }
     if set(values) != set(SLOTS):
         raise AssertionError(f"pack() and SLOTS disagree: {sorted(set(values) ^ set(SLOTS))}")

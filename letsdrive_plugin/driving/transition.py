@@ -73,6 +73,7 @@ from .params import (
     K_TIME,
     K_VEL,
     K_VMAX,
+    K_WALL_CREEP,
     K_WALL_FRONT,
     K_WB,
 )
@@ -278,8 +279,9 @@ def _outcome(row, idx, acc_id, gap_before, car_before, ctx):
     """The step's (reward, observation, terminal) once everybody has moved.  The car hits a
     building when its box with the search's margins (ahead: ``wall_front``) touches one; a
     car whose box already did before the step (``gap_before``: :func:`_building_gap`) only
-    when it moves closer to it or its own footprint touches it: it may drive out along or
-    away from the wall, where otherwise every action, waiting included, would be a crash.
+    when its own footprint touches it or moves closer to it, to within ``wall_creep``: it may
+    drive out along or away from the wall, where otherwise every action, waiting included,
+    would be a crash.
     A moving car hits a pedestrian whose disc touches the box; with ``ped_margin="closing"``
     only if the car's own move (from ``car_before``, its (x, y, yaw) before the step) brought
     the box nearer to her or her disc touches the car's footprint.  A
@@ -298,7 +300,7 @@ def _outcome(row, idx, acc_id, gap_before, car_before, ctx):
         crash = True  # off the map: the drive fails there, as in the authors' TRO model
     elif was_near:
         clear = footprint_clearance(x, y, yaw, prm[K_BODY_FRONT], prm[K_BODY_REAR], prm[K_BODY_HW], ctx.grid)
-        crash = v > 1e-3 and (clear <= 0.0 or clear < clear_before)
+        crash = v > 1e-3 and (clear <= 0.0 or (clear < clear_before and clear < prm[K_WALL_CREEP]))
     else:
         crash = hits_building(x, y, yaw, prm[K_WALL_FRONT], prm[K_REAR], prm[K_HW], ctx.grid)
     if not crash and v > 1e-3:

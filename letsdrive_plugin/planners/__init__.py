@@ -5,6 +5,7 @@ from importlib import import_module
 
 from sumo_scenarios import UserError
 
+from ..settings import parse_settings
 from .base import Command, Observation, Planner, Task
 
 PLANNERS = {
@@ -66,29 +67,10 @@ def with_settings(options: dict, spec: str | None) -> dict:
     that ``options`` already sets (another flag's) is refused."""
     if spec is None:
         return options
-    settings = _parse_settings(spec)
+    settings = parse_settings(spec, "--set")
     if options.keys() & settings.keys():
         raise UserError(f"--set {', '.join(sorted(options.keys() & settings.keys()))}: another option sets it")
     return {**options, **settings}
-
-
-def _parse_settings(spec: str) -> dict[str, int | float | bool | str]:
-    settings = {}
-    for part in spec.split(","):
-        name, eq, text = (x.strip() for x in part.partition("="))
-        if not (name and eq and text):
-            raise UserError(f"--set {spec!r}: use NAME=VALUE,NAME=VALUE")
-        settings[name] = _parse_value(text)
-    return settings
-
-
-def _parse_value(text: str) -> int | float | bool | str:
-    for kind in (int, float):
-        try:
-            return kind(text)
-        except ValueError:
-            pass
-    return {"true": True, "false": False}.get(text.lower(), text)
 
 
 __all__ = ["Command", "NET_PLANNERS", "Observation", "PLANNERS", "Planner", "SEARCH_PLANNERS", "Task", "VALUE_PLANNERS",

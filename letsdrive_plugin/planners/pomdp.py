@@ -41,7 +41,8 @@ class POMDPPlannerConfig:
     search.  motion_model: "porca" or "goal" inside the tree.  upper_bound: the new nodes'
     upper bound, "goal" or "zero", leaf_distance: the progress left at a leaf, "path" or
     "drive", ped_margin: when a pedestrian in the box's margins is a crash, "always" or
-    "closing", and wall_front: m, the front of the search's box against buildings
+    "closing", wall_front: m, the front of the search's box against buildings, and wall_creep:
+    m, how near a car inside that margin may still close on the wall
     (:class:`~letsdrive_plugin.driving.params.ModelParams`).
     goal_follow: m from the goal point within which a joint-action planner steers along the
     path and takes only its acceleration from the search (the authors' RSS LeTS-Drive: 10 m;
@@ -59,6 +60,7 @@ class POMDPPlannerConfig:
     leaf_distance: str = "path"
     ped_margin: str = "always"
     wall_front: float = ModelParams.wall_front
+    wall_creep: float = ModelParams.wall_creep
     goal_follow: float = 0.0
     shield: float = 0.0
 
@@ -71,7 +73,7 @@ class POMDPPlannerConfig:
         """The crowd-driving model's settings this configuration names."""
         return ModelParams(motion_model=self.motion_model, upper_bound=self.upper_bound,
                            leaf_distance=self.leaf_distance, ped_margin=self.ped_margin, wall_front=self.wall_front,
-                           **overrides)
+                           wall_creep=self.wall_creep, **overrides)
 
     @classmethod
     def from_flat(cls, base: DespotConfig = DRIVING_SEARCH, **options) -> "POMDPPlannerConfig":

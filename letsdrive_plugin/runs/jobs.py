@@ -26,22 +26,26 @@ from .records import EpisodeStore, episode_key
 
 @dataclass(frozen=True)
 class EpisodeJob:
-    """One drive to run on the map ``spec``; ``output_dir`` is where its worker writes files
-    (trajectories, data shards), if any."""
+    """One drive to run on the map ``spec``; ``crowd``: the crowd's settings beside its size
+    (``--crowd``); ``output_dir`` is where its worker writes files (trajectories, data shards),
+    if any."""
 
     spec: MapSpec
     planner: str
     seed: int
     mirror: str = "sumo"
     n_peds: int = 30
+    crowd: tuple[tuple[str, float | str], ...] = ()
     max_time: float = 120.0
     output_dir: str | None = None
     planner_config: tuple[tuple[str, float | str], ...] = ()
 
     @property
     def settings(self) -> str:
-        """The settings that change a drive's outcome (the mirror does not)."""
-        extra = "".join(f",{k}={v:g}" if isinstance(v, (int, float)) else f",{k}={v}" for k, v in self.planner_config)
+        """The settings that change a drive's outcome (the mirror does not): the crowd's size,
+        the time limit, the crowd's other settings as ``crowd.NAME``, the planner's."""
+        extra = "".join(f",{k}={_text(v)}" for k, v in
+                        (*((f"crowd.{k}", v) for k, v in self.crowd), *self.planner_config))
         return f"peds={self.n_peds},max_time={self.max_time:g}{extra}"
 
     def key(self) -> tuple:
@@ -57,15 +61,20 @@ class EpisodeJob:
         from ..sim.drive import DriveConfig, run_drive
 
         config = DriveConfig(map=self.spec, planner=self.planner, seed=self.seed, mirror=self.mirror,
-                             max_time=self.max_time, crowd=CrowdConfig(n_peds=self.n_peds), **drive)
+                             max_time=self.max_time, crowd=CrowdConfig(n_peds=self.n_peds, **dict(self.crowd)), **drive)
         return run_drive(config, make_planner(self.planner, **dict(self.planner_config)))
 
     def row(self, result) -> dict:
         """The drive's row with this job's settings and the package version."""
         row = result.row()
         row.update(settings=self.settings, mirror=self.mirror, version=package_version(),
-                   planner_config=dict(self.planner_config))
+                   planner_config=dict(self.planner_config), crowd_config=dict(self.crowd))
         return row
+
+
+def _text(value) -> str:
+    """A setting as the row's settings string writes it: numbers in %g (true/false as 1/0)."""
+    return f"{value:g}" if isinstance(value, (int, float)) else str(value)
 
 
 def make_jobs(maps: list[MapSpec], planners: list[str], episodes: int, base_seed: int = 0,

@@ -15,6 +15,8 @@ from ..planners import (
     make_planner,
     with_settings,
 )
+from ..settings import parse_settings
+from ..sim.crowd import crowd_config
 from .jobs import EpisodeJob, make_jobs
 
 
@@ -24,6 +26,8 @@ def add_batch_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--seed", type=int, default=0, help="seed of the first drive; drive i uses seed + i")
     p.add_argument("--workers", type=int, default=1, help="worker processes (one SUMO each)")
     p.add_argument("--peds", type=int, default=30, help="pedestrians per map")
+    p.add_argument("--crowd", default=None, metavar="NAME=VALUE,...",
+                   help="any other field of the crowd's configuration, e.g. walk_round_car=true")
     p.add_argument("--max-time", type=float, default=120.0, help="seconds before a timeout")
     p.add_argument("--mirror", default="sumo", choices=("sumo", "none"),
                    help="mirror every drive into SUMO through libsumo, or not (the drives are the same)")
@@ -150,8 +154,10 @@ def batch_jobs(args: argparse.Namespace, planners: list[str], output_dir: str | 
     if args.episodes < 1 or args.workers < 1 or args.seed < 0 or not 0 <= args.peds <= 2000 or args.max_time <= 0:
         raise UserError("--episodes and --workers must be >= 1, --seed >= 0, --peds in [0, 2000], --max-time > 0")
     configs = planner_configs(args, planners)
+    crowd_config(args.peds, args.crowd)  # a bad crowd setting fails before any drive
+    crowd = () if args.crowd is None else tuple(sorted(parse_settings(args.crowd, "--crowd").items()))
     maps = resolve_maps(args.maps)
     for spec in maps:
         load_scenario(spec)
     return make_jobs(maps, planners, args.episodes, args.seed, configs, mirror=args.mirror, n_peds=args.peds,
-                     max_time=args.max_time, output_dir=output_dir)
+                     crowd=crowd, max_time=args.max_time, output_dir=output_dir)

@@ -21,6 +21,8 @@ def drive_parser() -> ArgumentParser:
     p.add_argument("--mirror", default="sumo", help="sumo (libsumo mirror), gui (sumo-gui, needs a display) or none")
     p.add_argument("--gui", action="store_true", help="watch the drive live in sumo-gui (--mirror gui)")
     p.add_argument("--peds", type=int, default=None, help="pedestrians on the map (default 30)")
+    p.add_argument("--crowd", default=None, metavar="NAME=VALUE,...",
+                   help="any other field of the crowd's configuration, e.g. walk_round_car=true")
     p.add_argument("--max-time", type=float, default=120.0, help="seconds before a timeout")
     p.add_argument("--stop-on-collision", action="store_true", help="end the drive at the first collision")
     p.add_argument("--trials", type=int, default=None, help="search planners: trials per decision (reproducible)")
@@ -64,7 +66,7 @@ def _progress(max_time: float, enabled: bool):
 
 def main(argv: list[str]) -> int:
     args = drive_parser().parse_args(argv)
-    from .crowd import CrowdConfig
+    from .crowd import crowd_config
     from .drive import DriveConfig, run_drive
 
     if args.gui:
@@ -72,9 +74,7 @@ def main(argv: list[str]) -> int:
     try:
         config = DriveConfig(map=args.map, planner=args.planner, seed=args.seed, mirror=args.mirror,
                              max_time=args.max_time, stop_on_collision=args.stop_on_collision,
-                             record=args.render is not None)
-        if args.peds is not None:
-            config = replace(config, crowd=CrowdConfig(n_peds=args.peds))
+                             record=args.render is not None, crowd=crowd_config(args.peds, args.crowd))
     except ValueError as exc:
         raise UserError(str(exc)) from None
     if args.render:

@@ -8,15 +8,16 @@ keeps its density.  Stoppers stand for a random time, then take a walking goal.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 import numpy as np
 from numba import njit
 
-from sumo_scenarios import Scenario
+from sumo_scenarios import Scenario, UserError
 from sumo_scenarios.visibility import route_target
 
 from ..physics.porca import PorcaParams, crowd_step
+from ..settings import parse_settings
 
 
 @dataclass(frozen=True)
@@ -29,7 +30,11 @@ class CrowdConfig:
         (about 21 within 10 m of the car).  goal_reach: m.  stop_time: (min, max) s a
         stopper stands.  respawn_prob: chance that a pedestrian who reached its goal respawns
         elsewhere instead of walking on.  spawn_clearance: m kept free around the car's
-        start.  reroute_period: s between roadmap look-ups.
+        start.  reroute_period: s between roadmap look-ups.  walk_round_car: walkers within
+        ``ROUND_CAR_NEAR`` m of a car slower than ``ROUND_CAR_SPEED`` whose way leads into it
+        walk round it at full speed; off, PORCA alone keeps them off the car, and one whose goal
+        lies straight across a standing car presses against its side (PORCA's local minimum:
+        only the small part of her preferred velocity along the car's side is left).
     """
 
     n_peds: int = 30
@@ -38,6 +43,7 @@ class CrowdConfig:
     respawn_prob: float = 0.5
     spawn_clearance: float = 4.0
     reroute_period: float = 0.5
+    walk_round_car: bool = False
 
     def __post_init__(self):
         if not 0 <= self.n_peds <= 2000:
@@ -46,6 +52,22 @@ class CrowdConfig:
             raise ValueError("CrowdConfig.respawn_prob must be in [0, 1]")
         if not 0 <= self.stop_time[0] <= self.stop_time[1]:
             raise ValueError("CrowdConfig.stop_time must be (min, max) with 0 <= min <= max")
+        if not isinstance(self.walk_round_car, bool):
+            raise ValueError(f"CrowdConfig.walk_round_car must be true or false, got {self.walk_round_car!r}")
+
+
+def crowd_config(n_peds: int | None = None, spec: str | None = None) -> CrowdConfig:
+    """The crowd of ``--peds N`` (None: the default) and ``--crowd NAME=VALUE,...`` (any other
+    field of :class:`CrowdConfig`, e.g. ``walk_round_car=true``)."""
+    settings = {} if spec is None else parse_settings(spec, "--crowd")
+    known = {f.name for f in fields(CrowdConfig)} - {"n_peds", "stop_time"}
+    if settings.keys() - known:
+        raise UserError(f"--crowd {', '.join(sorted(settings.keys() - known))}: not a crowd setting; "
+                        f"known: {', '.join(sorted(known))} (the crowd's size is --peds)")
+    try:
+        return CrowdConfig(**({} if n_peds is None else {"n_peds": n_peds}), **settings)
+    except (TypeError, ValueError) as exc:
+        raise UserError(f"--crowd: {exc}") from None
 
 
 @njit(cache=True)
@@ -60,6 +82,48 @@ def preferred_velocities(pos, targets, walking, speed, dt, pref):
             pref[i, 0], pref[i, 1] = s * dx / d, s * dy / d
         else:
             pref[i, 0], pref[i, 1] = 0.0, 0.0
+
+
+ROUND_CAR_NEAR = 1.0  # m from the car's PORCA discs (plus the walker's radius) where a walker starts round it
+ROUND_CAR_SPEED = 0.5  # m/s: a car slower than this is walked round; a faster one is left to PORCA
+ROUND_CAR_TURN = 2.0  # s a walker going round the car may make under a quarter of her speed before she turns back
+
+
+@njit(cache=True)
+def walk_round_car(pos, vel, pref, disc_pos, disc_r, ped_radius, dt, sense, held):
+    """Turn the preferred velocity of each walker near the car and heading into it along the
+    car's outline, at her preferred speed (in place).
+
+    The car is the capsule over its discs' centres (C, 2), inflated by the largest disc radius
+    and ``ped_radius``.  ``sense`` (N,) holds each walker's way round (+1 anticlockwise, -1
+    clockwise, 0 not going round): chosen when she meets the car, by the side her preferred
+    velocity already leans to, and kept until her way is clear, so she does not dither.  A
+    car parked against a wall leaves one way round shut: ``held`` (N,) counts the s she has
+    made no headway, and after ``ROUND_CAR_TURN`` s she takes the other way.
+    """
+    ax, ay = disc_pos[0, 0], disc_pos[0, 1]
+    bx, by = disc_pos[-1, 0] - ax, disc_pos[-1, 1] - ay
+    length_sq = max(bx * bx + by * by, 1e-12)
+    reach = disc_r.max() + ped_radius
+    for i in range(pos.shape[0]):
+        px, py = pref[i, 0], pref[i, 1]
+        speed = math.sqrt(px * px + py * py)
+        t = min(max(((pos[i, 0] - ax) * bx + (pos[i, 1] - ay) * by) / length_sq, 0.0), 1.0)
+        nx, ny = pos[i, 0] - ax - t * bx, pos[i, 1] - ay - t * by
+        d = math.sqrt(nx * nx + ny * ny)
+        if speed < 1e-9 or d < 1e-9 or d > reach + ROUND_CAR_NEAR or px * nx + py * ny >= 0.0:
+            sense[i], held[i] = 0, 0.0
+            continue
+        nx, ny = nx / d, ny / d
+        if sense[i] == 0:
+            sense[i] = 1 if px * -ny + py * nx >= 0.0 else -1
+        elif sense[i] * (vel[i, 1] * nx - vel[i, 0] * ny) < 0.25 * speed:
+            held[i] += dt
+            if held[i] >= ROUND_CAR_TURN:
+                sense[i], held[i] = -sense[i], 0.0
+        else:
+            held[i] = 0.0
+        pref[i, 0], pref[i, 1] = -sense[i] * ny * speed, sense[i] * nx * speed
 
 
 @njit(cache=True)
@@ -92,6 +156,8 @@ class Crowd:
         self.patience = np.ones(n)
         self.intention = np.zeros(n, np.int64)
         self.stop_until = np.zeros(n)
+        self.round_sense = np.zeros(n, np.int64)
+        self.round_held = np.zeros(n)
         self.time = 0.0
         self._next_route = 0.0
         for i in range(n):
@@ -157,6 +223,11 @@ class Crowd:
         if self._update_intentions(disc_pos) or self.time >= self._next_route:
             self._reroute()
         preferred_velocities(self.pos, self.targets, self.intention != self.stop, self.params.pref_speed, dt, self.pref)
+        if self.config.walk_round_car and math.hypot(*disc_vel[0]) < ROUND_CAR_SPEED:
+            walk_round_car(self.pos, self.vel, self.pref, disc_pos, disc_r, self.params.radius, dt, self.round_sense,
+                           self.round_held)
+        else:
+            self.round_sense[:], self.round_held[:] = 0, 0.0
         # A tiny perturbation breaks ORCA's symmetric deadlocks (as RVO2's Blocks example does).
         pref = self.pref + self.rng.uniform(-1e-4, 1e-4, self.pref.shape)
         crowd_step(self.pos, self.vel, pref, self.patience, len(self.pos), disc_pos, disc_vel, disc_r,
