@@ -17,6 +17,8 @@ def one_error_line(proc):
     (["drive", "--planner", "autopilot"], "unknown planner"),
     (["drive", "--mirror", "traci"], "mirror"),
     (["drive", "--peds", "-1"], "n_peds"),
+    (["drive", "--crowd", "wings=2"], "not a crowd setting"),
+    (["evaluate", "--crowd", "walk_round_car=maybe", "--out", "x"], "walk_round_car must be true or false"),
     (["drive", "--render", "out.avi"], ".gif or .mp4"),
     (["evaluate", "--planners", "nh-porca,autopilot", "--out", "x"], "unknown planner"),
     (["evaluate", "--episodes", "0", "--out", "x"], "episodes"),

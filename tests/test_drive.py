@@ -3,8 +3,17 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+from letsdrive_plugin.physics.collision import car_discs
+from letsdrive_plugin.physics.vehicle import VehicleParams
 from letsdrive_plugin.planners import Command, Planner
-from letsdrive_plugin.sim.crowd import CrowdConfig, preferred_velocities
+from letsdrive_plugin.sim.crowd import (
+    ROUND_CAR_TURN,
+    Crowd,
+    CrowdConfig,
+    crowd_config,
+    preferred_velocities,
+    walk_round_car,
+)
 from letsdrive_plugin.sim.drive import DriveConfig, run_drive
 from letsdrive_plugin.sim.world import World
 from sumo_scenarios import UserError, load_scenario
@@ -102,6 +111,57 @@ def test_walkers_slow_down_to_reach_a_target_within_one_step():
     for dt in (0.05, 0.2):
         preferred_velocities(pos, targets, np.array([True, True]), 1.2, dt, pref)
         assert pref[0] == pytest.approx([min(1.2, 0.1 / dt), 0.0]) and pref[1] == pytest.approx([1.2, 0.0])
+
+
+def _walk_beside_a_standing_car(walk_round_car: bool, seconds: float) -> np.ndarray:
+    """Where a walker ends who starts beside the middle of a car standing across her way: the
+    car's rear axle at (3.1, 0) heading east, she 1.9 m south of its middle, bound for cross-10's
+    goal straight north of her at (4.5, 20)."""
+    sc = load_scenario("cross-10")
+    offsets, radii = VehicleParams().discs()
+    disc_pos, disc_vel, _ = car_discs(3.1, 0.0, 0.0, 0.0, offsets, radii)
+    crowd = Crowd(sc, np.random.default_rng(0), CrowdConfig(n_peds=1, walk_round_car=walk_round_car))
+    crowd.pos[0], crowd.intention[0] = (4.5, -1.9), int(np.argmin(np.hypot(*(sc.ped_goals - (4.5, 20.0)).T)))
+    crowd._reroute()  # her way from there, not from where she was spawned
+    for _ in range(int(round(seconds / 0.05))):
+        crowd.step(0.05, disc_pos, disc_vel, radii)
+    return crowd.pos[0]
+
+
+def test_walkers_go_round_a_standing_car_with_walk_round_car():
+    """PORCA alone slides her to the car's front corner and holds her there (its local
+    minimum); walking round, she is well past the car after 10 s."""
+    assert _walk_beside_a_standing_car(False, 10.0)[1] < 0.0
+    assert _walk_beside_a_standing_car(True, 10.0)[1] > 3.0
+
+
+def test_a_walker_held_going_round_the_car_turns_back():
+    """Beside a car on the x axis, heading into it: she goes round the way her preferred
+    velocity leans (east: clockwise), at full speed, and the other way once held for
+    ROUND_CAR_TURN s (a wall beyond the car's front)."""
+    disc_pos, disc_r = np.array([[0.0, 0.0], [3.0, 0.0]]), np.array([1.0, 1.0])
+    pos, still = np.array([[1.5, -1.5]]), np.zeros((1, 2))
+    sense, held = np.zeros(1, np.int64), np.zeros(1)
+    pref = np.array([[0.3, 1.0]])
+    walk_round_car(pos, still, pref, disc_pos, disc_r, 0.25, 0.05, sense, held)
+    assert sense[0] == 1 and pref[0] == pytest.approx([np.hypot(0.3, 1.0), 0.0])
+    for _ in range(int(round(ROUND_CAR_TURN / 0.05))):
+        pref[:] = (0.3, 1.0)
+        walk_round_car(pos, still, pref, disc_pos, disc_r, 0.25, 0.05, sense, held)
+    assert sense[0] == -1 and pref[0, 0] < 0
+    pref[:] = (0.0, -1.0)  # her way leads off the car: she walks it
+    walk_round_car(pos, still, pref, disc_pos, disc_r, 0.25, 0.05, sense, held)
+    assert sense[0] == 0 and pref[0] == pytest.approx([0.0, -1.0])
+
+
+def test_crowd_settings_are_checked():
+    assert crowd_config(12, "walk_round_car=true,respawn_prob=0.25") == CrowdConfig(
+        n_peds=12, walk_round_car=True, respawn_prob=0.25)
+    assert crowd_config() == CrowdConfig()
+    for spec, needle in (("n_peds=3", "--peds"), ("walk_round_car=2", "true or false"), ("respawn_prob=x", "--crowd"),
+                         ("wings", "NAME=VALUE")):
+        with pytest.raises(UserError, match=needle):
+            crowd_config(None, spec)
 
 
 def test_renders_show_a_belief_where_the_planner_has_one():

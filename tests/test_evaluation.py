@@ -273,6 +273,23 @@ def test_set_option_reaches_every_planner_of_the_run_and_its_rows():
     assert job.settings.endswith(",depth=12,lazy=0,puct=0.5")  # a row of its own, not the default's
 
 
+def test_crowd_option_reaches_the_jobs_their_rows_and_replays():
+    import argparse
+
+    from evaluation.report import replay_command
+    from letsdrive_plugin.runs.options import add_batch_arguments, batch_jobs
+
+    parser = argparse.ArgumentParser()
+    add_batch_arguments(parser)
+    job, = batch_jobs(parser.parse_args(["--maps", "cross-10", "--episodes", "1", "--crowd", "walk_round_car=true"]),
+                      ["nh-porca"], None)
+    assert job.crowd == (("walk_round_car", True),)
+    assert job.settings == "peds=30,max_time=120,crowd.walk_round_car=1"  # a row of its own
+    row = {"map": "cross-10", "planner": "nh-porca", "seed": 0, "settings": job.settings,
+           "crowd_config": dict(job.crowd), "planner_config": {}}
+    assert replay_command(row) == "letsdrive drive --map cross-10 --planner nh-porca --seed 0 --crowd walk_round_car=true"
+
+
 def test_value_depth_option_reaches_only_the_planners_with_a_value_net():
     from letsdrive_plugin.runs.options import value_depths
     from sumo_scenarios import UserError

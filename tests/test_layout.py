@@ -34,7 +34,8 @@ def _constants(module, prefix):
 def test_model_settings_land_in_the_slots_named_for_them():
     # Distinct values everywhere, so a slot holding another setting's value shows.
     p = ModelParams(dt=0.31, speed_noise=0.07, heading_noise=0.33, lookahead=3.1, goal_tolerance=2.3, pos_res=0.41,
-                    vel_res=0.29, front=4.1, rear=0.93, half_width=1.17, wall_front=3.77, in_front_deg=71.0,
+                    vel_res=0.29, front=4.1, rear=0.93, half_width=1.17, wall_front=3.77, wall_creep=0.13,
+                    in_front_deg=71.0,
                     stop_dist=0.53, slow_dist=2.11, ped_margin="closing")
     r = Rewards(crash=-999.0, crash_base=0.51, time=-0.11, accel=-0.13, charge_accelerate=True, path_weight=0.17)
     v = VehicleParams(wheelbase=2.71, max_steer=0.61, max_speed=1.49, max_accel=1.47, front=3.61, rear=0.81,
@@ -48,7 +49,7 @@ def test_model_settings_land_in_the_slots_named_for_them():
         "path_weight": r.path_weight, "wheelbase": v.wheelbase, "max_steer": v.max_steer, "max_speed": v.max_speed,
         "max_accel": v.max_accel, "ped_radius": 0.27, "gamma": 0.97, "charge_accelerate": 1.0,
         "body_front": v.front, "body_rear": v.rear, "body_half_width": v.half_width, "wall_front": p.wall_front,
-        "ped_margin_closing": 1.0,
+        "wall_creep": p.wall_creep, "ped_margin_closing": 1.0,
     }
     assert set(expected) == set(SLOTS) and len(prm) == len(SLOTS)
     assert all(prm[SLOTS.index(name)] == value for name, value in expected.items())

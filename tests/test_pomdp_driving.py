@@ -40,9 +40,10 @@ def particle(car, peds=(), n=20):
 
 
 def model(rewards=Rewards(), motion="goal", joint=False, upper="goal", wall_front=ModelParams.wall_front,
-          ped_margin="always"):
+          wall_creep=ModelParams.wall_creep, ped_margin="always"):
     m = CrowdDrivingPOMDP(SC, VEH, joint, ModelParams(motion_model=motion, speed_noise=0.0, upper_bound=upper,
-                                                      wall_front=wall_front, ped_margin=ped_margin), rewards)
+                                                      wall_front=wall_front, wall_creep=wall_creep,
+                                                      ped_margin=ped_margin), rewards)
     path = np.stack([np.linspace(15, -15, 121), np.full(121, 2.5), np.full(121, math.pi)], 1)
     m.set_context(path, np.array([-15.0, 2.5]), np.zeros((20, len(SC.ped_goals), 2)))
     return m
@@ -101,6 +102,41 @@ def test_the_margin_ahead_against_walls_is_wall_front():
     assert near.step(moving, straight_on, u)[3][0]
     with pytest.raises(UserError, match="wall_front must be a distance"):
         make_planner("lets-drive", wall_front=0)
+
+
+def test_wall_creep_lets_a_car_inside_the_margin_close_on_the_wall_down_to_it():
+    """The car of the test above, bumper 0.3 m short of the wall inside the 0.4 m margin ahead
+    (its body 0.4 m clear by the clearance grid, 0.2 m after 0.15 m on): by default any move
+    closer is a crash; with wall_creep it may close on the wall while its body keeps that much
+    clearance, and still crashes by closing further or driving into the wall."""
+    u = np.array([0.5])
+    creep, straight_on = 7 * 3 + ACC, 7 * 3 + CUR
+    heading_north = math.pi / 2
+
+    def car(gap, v):
+        return particle((12.0, 5.0 - VEH.front - gap, heading_north, v))
+
+    default, creeping = model(joint=True), model(joint=True, wall_creep=0.1)
+    assert default.step(car(0.3, 0.0), creep, u)[3][0]
+    assert default.step(car(0.3, 0.5), straight_on, u)[3][0]  # 0.15 m on: closer, a crash
+    assert not creeping.step(car(0.3, 0.0), creep, u)[3][0]
+    assert not creeping.step(car(0.3, 0.5), straight_on, u)[3][0]  # the body keeps 0.2 m
+    assert model(joint=True, wall_creep=0.3).step(car(0.3, 0.5), straight_on, u)[3][0]  # 0.2 m left
+    assert creeping.step(car(0.3, 1.5), straight_on, u)[3][0]  # 0.45 m on: into the wall
+    with pytest.raises(UserError, match="wall_creep must be a distance"):
+        make_planner("lets-drive", wall_creep=-1)
+
+
+def test_a_car_touching_a_building_may_drive_out_but_not_press_further_in():
+    """A car heading east with its left side 0.1 m into cross-10's north-east block (a contact
+    the simulator has counted): driving on along the wall or standing is no crash; one heading
+    north into the block's face, already inside it, crashes by driving on, deeper in."""
+    u = np.array([0.5])
+    straight_on = 7 * 3 + CUR
+    m = model(joint=True)
+    assert not m.step(particle((9.0, 4.2, 0.0, 1.0)), straight_on, u)[3][0]
+    assert not m.step(particle((9.0, 4.2, 0.0, 0.0)), 7 * 3 + ACC, u)[3][0]
+    assert m.step(particle((12.0, 5.0 - VEH.front + 0.2, math.pi / 2, 1.0)), straight_on, u)[3][0]
 
 
 def test_ped_margin_closing_charges_only_the_cars_own_approach():

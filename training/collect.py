@@ -149,6 +149,7 @@ def manifest(jobs: list[EpisodeJob], samples: int, gamma: float) -> dict:
         "gamma": gamma, "layout": asdict(layout), "channels": layout.channel_names(), "rewards": asdict(Rewards()),
         "timeout_label": TIMEOUT_LABEL,
         "version": package_version(),
+        **({"crowd_config": dict(job.crowd)} if job.crowd else {}),  # absent for the default crowd
     }
 
 
