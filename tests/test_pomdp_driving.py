@@ -127,18 +127,6 @@ def test_wall_creep_lets_a_car_inside_the_margin_close_on_the_wall_down_to_it():
         make_planner("lets-drive", wall_creep=-1)
 
 
-def test_a_car_touching_a_building_may_drive_out_but_not_press_further_in():
-    """A car heading east with its left side 0.1 m into cross-10's north-east block (a contact
-    the simulator has counted): driving on along the wall or standing is no crash; one heading
-    north into the block's face, already inside it, crashes by driving on, deeper in."""
-    u = np.array([0.5])
-    straight_on = 7 * 3 + CUR
-    m = model(joint=True)
-    assert not m.step(particle((9.0, 4.2, 0.0, 1.0)), straight_on, u)[3][0]
-    assert not m.step(particle((9.0, 4.2, 0.0, 0.0)), 7 * 3 + ACC, u)[3][0]
-    assert m.step(particle((12.0, 5.0 - VEH.front + 0.2, math.pi / 2, 1.0)), straight_on, u)[3][0]
-
-
 def test_ped_margin_closing_charges_only_the_cars_own_approach():
     """A pedestrian standing 1.25 m beside the axis of a car driving west at 0.5 m/s: inside the
     box's margin (1.05 + 0.25 m), clear of its footprint (0.95 + 0.25 m).  Always a crash by

@@ -20,12 +20,7 @@ from numba import njit
 
 from sumo_scenarios.geometry import ClearanceGrid, Obstacles
 
-from ..physics.collision import (
-    box_gap_sq,
-    footprint_clearance,
-    footprint_inside,
-    hits_building,
-)
+from ..physics.collision import box_gap_sq, footprint_clearance, hits_building
 from ..physics.porca import (
     crowd_constraints,
     crowd_step,
@@ -272,14 +267,11 @@ def _walk(row, targets, walking, ctx):
 @njit(cache=True)
 def _building_gap(row, ctx):
     """Whether the car's box with the search's margins touches a building, and if so its own
-    footprint's clearance (m; inf otherwise: not needed) and, where that is 0, how many of its
-    outline points are inside (:func:`footprint_inside`)."""
+    footprint's clearance (m; inf otherwise: not needed)."""
     prm, x, y, yaw = ctx.prm, row[CAR_X], row[CAR_Y], row[CAR_YAW]
     if not hits_building(x, y, yaw, prm[K_WALL_FRONT], prm[K_REAR], prm[K_HW], ctx.grid):
-        return False, np.inf, 0
-    clear = footprint_clearance(x, y, yaw, prm[K_BODY_FRONT], prm[K_BODY_REAR], prm[K_BODY_HW], ctx.grid)
-    inside = footprint_inside(x, y, yaw, prm[K_BODY_FRONT], prm[K_BODY_REAR], prm[K_BODY_HW], ctx.grid) if clear <= 0.0 else 0
-    return True, clear, inside
+        return False, np.inf
+    return True, footprint_clearance(x, y, yaw, prm[K_BODY_FRONT], prm[K_BODY_REAR], prm[K_BODY_HW], ctx.grid)
 
 
 @njit(cache=True)
@@ -289,9 +281,7 @@ def _outcome(row, idx, acc_id, gap_before, car_before, ctx):
     car whose box already did before the step (``gap_before``: :func:`_building_gap`) only
     when its own footprint touches it or moves closer to it, to within ``wall_creep``: it may
     drive out along or away from the wall, where otherwise every action, waiting included,
-    would be a crash.  A car whose footprint already touches one (a contact the simulator has
-    counted) crashes only by pressing further in (more outline points inside): otherwise no
-    move but standing is left to it, and it stood there until the timeout.
+    would be a crash.
     A moving car hits a pedestrian whose disc touches the box; with ``ped_margin="closing"``
     only if the car's own move (from ``car_before``, its (x, y, yaw) before the step) brought
     the box nearer to her or her disc touches the car's footprint.  A
@@ -304,13 +294,10 @@ def _outcome(row, idx, acc_id, gap_before, car_before, ctx):
     if ctx.joint:
         d_path = math.hypot(path[idx, 0] - x, path[idx, 1] - y)
         reward -= prm[K_PATH] * d_path
-    was_near, clear_before, inside_before = gap_before
+    was_near, clear_before = gap_before
     at_goal = goal_reached(x, y, goal[0], goal[1], ctx.goal_heading, prm[K_GOAL_TOL])
     if not at_goal and (abs(x) > ctx.grid.half or abs(y) > ctx.grid.half):
         crash = True  # off the map: the drive fails there, as in the authors' TRO model
-    elif inside_before > 0:
-        crash = v > 1e-3 and footprint_inside(x, y, yaw, prm[K_BODY_FRONT], prm[K_BODY_REAR], prm[K_BODY_HW],
-                                              ctx.grid) > inside_before
     elif was_near:
         clear = footprint_clearance(x, y, yaw, prm[K_BODY_FRONT], prm[K_BODY_REAR], prm[K_BODY_HW], ctx.grid)
         crash = v > 1e-3 and (clear <= 0.0 or (clear < clear_before and clear < prm[K_WALL_CREEP]))

@@ -76,20 +76,6 @@ def footprint_clearance(x, y, yaw, front, rear, half_width, grid, enough=-np.inf
 
 
 @njit(cache=True)
-def footprint_inside(x, y, yaw, front, rear, half_width, grid):
-    """How many of the footprint's outline points lie inside buildings (0: it touches none);
-    how deep a car that touches one is in, where the unsigned clearance only says 0."""
-    half = grid.half
-    pts = footprint_outline(x, y, yaw, front, rear, half_width, OUTLINE_STEP)
-    inside = 0
-    for i in range(pts.shape[0]):
-        px, py = pts[i, 0], pts[i, 1]
-        if abs(px) < half and abs(py) < half and clearance_lookup(grid, px, py) <= 0.0:
-            inside += 1
-    return inside
-
-
-@njit(cache=True)
 def hits_building(x, y, yaw, front, rear, half_width, grid):
     """True if any outline point of the footprint lies inside a building."""
     return footprint_clearance(x, y, yaw, front, rear, half_width, grid, 0.0) <= 0.0
