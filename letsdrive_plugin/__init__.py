@@ -2,7 +2,7 @@
 
 - :mod:`.despot`: the DESPOT belief-tree solver and the classic problems (numpy/numba only);
 - :mod:`.physics`: the car, collisions, ORCA/PORCA and pure pursuit, shared by the simulator
-  and the planners' models;
+  and the planners' models; :mod:`.settings`: the command line's ``NAME=VALUE,...`` options;
 - :mod:`.driving`: the crowd-driving POMDP (state layout, rewards, transition, bounds and
   default policy), the belief over pedestrians' intentions, Hybrid A* and the intended path;
 - :mod:`.features`: the history images the networks see;

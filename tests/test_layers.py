@@ -8,7 +8,7 @@ ROOT = Path(__file__).parent.parent
 # Floors from the bottom; a module may import its own floor and the floors below it.
 FLOORS = [
     ("sumo_scenarios",),
-    ("letsdrive_plugin.despot", "letsdrive_plugin.physics"),
+    ("letsdrive_plugin.despot", "letsdrive_plugin.physics", "letsdrive_plugin.settings"),
     ("letsdrive_plugin.driving",),
     ("letsdrive_plugin.features",),
     ("letsdrive_plugin.nets",),

@@ -33,8 +33,8 @@ class CrowdConfig:
         start.  reroute_period: s between roadmap look-ups.  walk_round_car: walkers within
         ``ROUND_CAR_NEAR`` m of a car slower than ``ROUND_CAR_SPEED`` whose way leads into it
         walk round it at full speed; off, PORCA alone keeps them off the car, and one whose goal
-        lies straight across a standing car presses against its side (PORCA's local minimum:
-        only the small part of her preferred velocity along the car's side is left).
+        lies straight across a standing car slides along its side to a corner and stays there
+        (PORCA's local minimum: only the part of her preferred velocity along the car is left).
     """
 
     n_peds: int = 30
