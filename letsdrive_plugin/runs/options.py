@@ -15,8 +15,7 @@ from ..planners import (
     make_planner,
     with_settings,
 )
-from ..settings import parse_settings
-from ..sim.crowd import crowd_config
+from ..sim.crowd import crowd_settings
 from .jobs import EpisodeJob, make_jobs
 
 
@@ -154,8 +153,7 @@ def batch_jobs(args: argparse.Namespace, planners: list[str], output_dir: str | 
     if args.episodes < 1 or args.workers < 1 or args.seed < 0 or not 0 <= args.peds <= 2000 or args.max_time <= 0:
         raise UserError("--episodes and --workers must be >= 1, --seed >= 0, --peds in [0, 2000], --max-time > 0")
     configs = planner_configs(args, planners)
-    crowd_config(args.peds, args.crowd)  # a bad crowd setting fails before any drive
-    crowd = () if args.crowd is None else tuple(sorted(parse_settings(args.crowd, "--crowd").items()))
+    crowd = tuple(sorted(crowd_settings(args.crowd).items()))  # a bad crowd setting fails before any drive
     maps = resolve_maps(args.maps)
     for spec in maps:
         load_scenario(spec)

@@ -56,18 +56,29 @@ class CrowdConfig:
             raise ValueError(f"CrowdConfig.walk_round_car must be true or false, got {self.walk_round_car!r}")
 
 
-def crowd_config(n_peds: int | None = None, spec: str | None = None) -> CrowdConfig:
-    """The crowd of ``--peds N`` (None: the default) and ``--crowd NAME=VALUE,...`` (any other
-    field of :class:`CrowdConfig`, e.g. ``walk_round_car=true``)."""
+def crowd_settings(spec: str | None) -> dict:
+    """``--crowd NAME=VALUE,...`` as {field: value}, any field of :class:`CrowdConfig` but its
+    size (``--peds``), names and values checked ({} for None)."""
     settings = {} if spec is None else parse_settings(spec, "--crowd")
     known = {f.name for f in fields(CrowdConfig)} - {"n_peds", "stop_time"}
     if settings.keys() - known:
         raise UserError(f"--crowd {', '.join(sorted(settings.keys() - known))}: not a crowd setting; "
                         f"known: {', '.join(sorted(known))} (the crowd's size is --peds)")
     try:
-        return CrowdConfig(**({} if n_peds is None else {"n_peds": n_peds}), **settings)
+        CrowdConfig(**settings)
     except (TypeError, ValueError) as exc:
         raise UserError(f"--crowd: {exc}") from None
+    return settings
+
+
+def crowd_config(n_peds: int | None = None, spec: str | None = None) -> CrowdConfig:
+    """The crowd of ``--peds N`` (None: the default) and ``--crowd NAME=VALUE,...``
+    (:func:`crowd_settings`, e.g. ``walk_round_car=true``)."""
+    settings = crowd_settings(spec)
+    try:
+        return CrowdConfig(**({} if n_peds is None else {"n_peds": n_peds}), **settings)
+    except ValueError as exc:
+        raise UserError(str(exc)) from None
 
 
 @njit(cache=True)
@@ -223,11 +234,12 @@ class Crowd:
         if self._update_intentions(disc_pos) or self.time >= self._next_route:
             self._reroute()
         preferred_velocities(self.pos, self.targets, self.intention != self.stop, self.params.pref_speed, dt, self.pref)
-        if self.config.walk_round_car and math.hypot(*disc_vel[0]) < ROUND_CAR_SPEED:
-            walk_round_car(self.pos, self.vel, self.pref, disc_pos, disc_r, self.params.radius, dt, self.round_sense,
-                           self.round_held)
-        else:
-            self.round_sense[:], self.round_held[:] = 0, 0.0
+        if self.config.walk_round_car:
+            if math.hypot(*disc_vel[0]) < ROUND_CAR_SPEED:
+                walk_round_car(self.pos, self.vel, self.pref, disc_pos, disc_r, self.params.radius, dt,
+                               self.round_sense, self.round_held)
+            else:  # a moving car is left to PORCA; whoever was going round it starts afresh
+                self.round_sense[:], self.round_held[:] = 0, 0.0
         # A tiny perturbation breaks ORCA's symmetric deadlocks (as RVO2's Blocks example does).
         pref = self.pref + self.rng.uniform(-1e-4, 1e-4, self.pref.shape)
         crowd_step(self.pos, self.vel, pref, self.patience, len(self.pos), disc_pos, disc_vel, disc_r,
