@@ -32,6 +32,7 @@ class IntendedPath:
         self.path: np.ndarray | None = self.reference
         self.index = 0
         self._no_path_from: np.ndarray | None = None  # the pose of the last failed search
+        self._lost = False
 
     def _replan(self, car: np.ndarray) -> bool:
         """A new path from the car's pose; False (the old path kept) if there is none."""
@@ -66,9 +67,19 @@ class IntendedPath:
         offset = math.hypot(self.path[idx, 0] - car[0], self.path[idx, 1] - car[1])
         lost = offset > self.replan_offset or (offset > self.drift and not self._reachable(car, tx, ty))
         if lost and self.reference is None and self._moved_since_failure(car) and self._replan(car):
-            idx = 0
-        self.index = idx
+            idx, lost = 0, False
+        self.index, self._lost = idx, lost
         return idx
+
+    @property
+    def no_path_from(self) -> np.ndarray | None:
+        """The pose (x, y, yaw) of the last search that found no forward path (None: none)."""
+        return self._no_path_from
+
+    def stranded(self, car: np.ndarray) -> bool:
+        """Whether, at the last :meth:`update`, the car (x, y, yaw, ...) had lost its path and no
+        forward path leads from (nearly) its pose to the goal: a dead end without reverse."""
+        return self._lost and self._no_path_from is not None and not self._moved_since_failure(car)
 
     def remaining(self) -> np.ndarray:
         """(P', 2) the path from the car's nearest point on (a view)."""

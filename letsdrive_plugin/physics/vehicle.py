@@ -1,7 +1,8 @@
 """The ego car: a kinematic bicycle about the rear axle, as in the authors' RSS code.
 
 State (x, y, yaw, v): rear-axle position (m), heading (rad, counter-clockwise from +x, wrapped
-to (-pi, pi]) and speed (m/s, never negative).  Control (steer, accel): front-wheel angle
+to (-pi, pi]) and speed (m/s; negative only in reverse gear, which the planners' actions never
+select: only a manoeuvre out of a dead end backs up).  Control (steer, accel): front-wheel angle
 (rad) and longitudinal acceleration (m/s^2).  One step integrates the exact circular arc of
 radius L / tan(steer) at the current speed, then updates the speed, so the same function
 serves the simulator (0.1 s) and the planners (0.3 s).
@@ -104,11 +105,19 @@ class CarState:
     yaw: float
     v: float = 0.0
 
-    def step(self, steer: float, accel: float, dt: float, params: VehicleParams) -> None:
-        self.x, self.y, self.yaw, self.v = bicycle_step(
-            self.x, self.y, self.yaw, self.v, steer, accel, dt,
-            params.wheelbase, params.max_steer, params.max_speed,
-        )
+    def step(self, steer: float, accel: float, dt: float, params: VehicleParams, gear: int = 1) -> None:
+        """``dt`` s under (steer rad, accel m/s^2); in reverse (``gear`` -1) the speed stays in
+        [-max_speed, 0], so a negative ``accel`` backs up faster and a positive one brakes."""
+        if gear >= 0:
+            self.x, self.y, self.yaw, self.v = bicycle_step(
+                self.x, self.y, self.yaw, self.v, steer, accel, dt,
+                params.wheelbase, params.max_steer, params.max_speed,
+            )
+            return
+        # The arc runs backwards at the current (negative) speed; the speed update is reverse's own.
+        self.x, self.y, self.yaw, _ = bicycle_step(self.x, self.y, self.yaw, self.v, steer, 0.0, dt,
+                                                   params.wheelbase, params.max_steer, params.max_speed)
+        self.v = min(max(self.v + accel * dt, -params.max_speed), 0.0)
 
     def as_array(self) -> np.ndarray:
         return np.array([self.x, self.y, self.yaw, self.v])

@@ -13,11 +13,13 @@ from ..physics.vehicle import VehicleParams
 
 @dataclass(frozen=True)
 class Command:
-    """What the car executes until the next decision: front-wheel angle (rad) and
-    longitudinal acceleration (m/s^2)."""
+    """What the car executes until the next decision: front-wheel angle (rad), longitudinal
+    acceleration (m/s^2, along the heading) and gear (1 forward, -1 reverse: the speed is then
+    kept in [-max_speed, 0])."""
 
     steer: float
     accel: float
+    gear: int = 1
 
 
 @dataclass(frozen=True)

@@ -25,6 +25,7 @@ from ..driving.rewards import Rewards
 from ..physics.porca import PorcaParams
 from ..physics.pursuit import path_target, pursuit_steer
 from .base import Command, Observation, Planner, Task
+from .manoeuvre import STOPPED, Manoeuvre
 
 # The authors' RSS search settings, except K (5 there) and a CPU budget that leaves room for
 # the belief update inside the 0.3 s decision.
@@ -50,7 +51,9 @@ class POMDPPlannerConfig:
     the car's forward drive around the buildings to its goal by more than this in one decision
     (:func:`~letsdrive_plugin.driving.drive_distance.keeps_goal_in_reach`) while another
     action does not: braking for a pedestrian at a tight turn, not swerving past the turn into
-    a dead end (there is no reverse gear); 0: off."""
+    a dead end (there is no reverse gear); 0: off.  reverse: a car standing where no forward
+    path leads to its goal backs out of the dead end (:mod:`.manoeuvre`), then searches on;
+    off (the paper's car, which has no reverse gear) by default."""
 
     search: DespotConfig = DRIVING_SEARCH
     rate_hz: float = 3.0
@@ -63,11 +66,14 @@ class POMDPPlannerConfig:
     wall_creep: float = ModelParams.wall_creep
     goal_follow: float = 0.0
     shield: float = 0.0
+    reverse: bool = False
 
     def __post_init__(self):
         self.model_params()  # a bad name or value fails here, not mid-drive
         for name in ("goal_follow", "shield"):
             check_distance(name, getattr(self, name))
+        if not isinstance(self.reverse, bool):
+            raise ValueError(f"reverse must be true or false, got {self.reverse!r}")
 
     def model_params(self, **overrides) -> ModelParams:
         """The crowd-driving model's settings this configuration names."""
@@ -101,6 +107,8 @@ class POMDPPlanner(Planner):
         self.belief = CrowdBelief(task.scenario, self.porca, task.vehicle, self.belief_params)
         self.rng = np.random.default_rng(task.seed)
         self.intended = IntendedPath(task.scenario, task.vehicle, task.goal, c.replan_offset, task.path, self.params.lookahead)
+        self.manoeuvre: Manoeuvre | None = None
+        self._manoeuvre_from = None  # the dead end a manoeuvre was last planned from
 
     def guidance(self, task: Task) -> Guidance | None:
         """What guides the search (none: plain DESPOT)."""
@@ -112,9 +120,12 @@ class POMDPPlanner(Planner):
 
     def act(self, obs: Observation) -> Command:
         car = obs.car
-        idx = self.intended.update(car)
-        path = self.intended.path
+        backing_out = self._update_path(obs)
+        path, idx = self.intended.path, self.intended.index
         self.observe(obs, path)
+        if backing_out is not None:
+            self._stats = {"manoeuvre": True}
+            return backing_out
         row = np.array([car[0], car[1], car[2], car[3], idx], float)
         states, dirs = self.belief.sample(row, self.config.search.scenarios, self.params.n_peds, self.rng, obs.others)
         self.model.set_context(path, self.task.goal, dirs, self.task.goal_heading)
@@ -132,6 +143,28 @@ class POMDPPlanner(Planner):
                 return Command(steer, accel)
             return Command(self._path_steer(car, path, idx), accel)
         return Command(self._path_steer(car, path, idx), acceleration(result.action, veh))
+
+    def _update_path(self, obs: Observation) -> Command | None:
+        """Follow the intended path to the car; with ``reverse``, where the car stands in a dead
+        end, or while it backs out of one, the manoeuvre's command instead (None: the search
+        decides)."""
+        car = obs.car
+        if self.manoeuvre is None:
+            self.intended.update(car)
+            dead_end = self.intended.no_path_from
+            if not (self.config.reverse and abs(car[3]) < STOPPED and self.intended.stranded(car)) or (
+                    dead_end is self._manoeuvre_from):  # one try per dead end: none is found again
+                return None
+            self._manoeuvre_from = dead_end
+            self.manoeuvre = Manoeuvre.plan(self.task.scenario, self.task.vehicle, car, self.task.goal)
+            if self.manoeuvre is None:
+                return None
+        agents = obs.ped_pos if obs.others is None else np.concatenate([obs.ped_pos, obs.others[:, :2]])
+        command = self.manoeuvre.command(car, agents, self.decision_period)
+        if command is None:  # out: on from the manoeuvre's end
+            self.manoeuvre = None
+            self.intended.update(car)
+        return command
 
     def _shield(self, car: np.ndarray) -> np.ndarray | None:
         """(A,) the actions that keep the goal within reach (``config.shield``), or None."""

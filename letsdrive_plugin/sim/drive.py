@@ -114,6 +114,8 @@ class DriveResult:
     decision_ms_p95: float
     trials_per_decision: float | None  # search planners: mean trials of their searches
     path_length: float
+    reverse_m: float  # of path_length, backing out of dead ends (planners with reverse=true)
+    manoeuvre_decisions: int  # decisions a manoeuvre out of a dead end took instead of a search
     mean_peds_near: float
     start_arm: int
     goal_arm: int
@@ -140,11 +142,15 @@ class DecisionStats:
         self.near: list[int] = []
         self.braking = False
         self.decelerations = 0
+        self.backing_out = 0
 
-    def add(self, ms: float, trials: int | None, accel: float, speed: float, peds_near: int) -> None:
+    def add(self, ms: float, trials: int | None, accel: float, speed: float, peds_near: int,
+            backing_out: bool = False) -> None:
         """One decision: its time (ms), its search's trials, the commanded acceleration (m/s^2)
-        at the car's speed (m/s), and the pedestrians within ``NEAR_RADIUS``."""
+        at the car's speed (m/s), the pedestrians within ``NEAR_RADIUS``, and whether a
+        manoeuvre out of a dead end gave the command instead of a search."""
         self.ms.append(ms)
+        self.backing_out += int(backing_out)
         self.trials.append(trials)
         brake = accel < 0 and speed > 1e-3
         self.decelerations += int(brake and not self.braking)
@@ -154,9 +160,11 @@ class DecisionStats:
     def summary(self) -> dict:
         # The first decision also loads the planner's compiled code; it is not a planning time.
         ms = np.asarray(self.ms[1:] or self.ms or [0.0])
-        return {"decelerations": self.decelerations, "decisions": len(ms), "decision_ms_mean": float(ms.mean()),
+        searched = [t for t in self.trials if t is not None]  # a manoeuvre's decisions search nothing
+        return {"decelerations": self.decelerations, "decisions": len(ms), "manoeuvre_decisions": self.backing_out,
+                "decision_ms_mean": float(ms.mean()),
                 "decision_ms_p95": float(np.percentile(ms, 95)),
-                "trials_per_decision": float(np.mean(self.trials)) if self.trials and None not in self.trials else None,
+                "trials_per_decision": float(np.mean(searched)) if searched else None,
                 "mean_peds_near": float(np.mean(self.near)) if self.near else 0.0}
 
 
@@ -196,14 +204,15 @@ def _loop(config: DriveConfig, world: World, planner: Planner, on_step) -> Drive
             obs = world.observation()
             t0 = time.perf_counter()
             command = planner.act(obs)
-            stats.add((time.perf_counter() - t0) * 1e3, planner.stats().get("trials"), command.accel, car.v,
-                      peds_near(crowd.pos, car.as_array()))
+            planned = planner.stats()
+            stats.add((time.perf_counter() - t0) * 1e3, planned.get("trials"), command.accel, car.v,
+                      peds_near(crowd.pos, car.as_array()), planned.get("manoeuvre", False))
             if config.log_decisions:
                 log.append(Decision(obs, command.steer, command.accel, planner.intended_path()))
             believed = planner.believed_intentions() if config.record else None
         outcome = world.advance(command)
         step += 1
-        if car.v >= STILL_SPEED:
+        if abs(car.v) >= STILL_SPEED:
             moved_at = world.time
         if on_step is not None:
             on_step(world, outcome)
@@ -219,7 +228,7 @@ def _loop(config: DriveConfig, world: World, planner: Planner, on_step) -> Drive
         success=outcome.status == "success", collision=ped_hits + building_hits > 0,
         ped_collisions=ped_hits, building_collisions=building_hits, time=t,
         time_to_goal=t if outcome.status == "success" else None, **stats.summary(),
-        path_length=float(world.path_length), start_arm=world.start_arm, goal_arm=world.goal_arm,
+        path_length=float(world.path_length), reverse_m=round(world.reverse_length, 6), start_arm=world.start_arm, goal_arm=world.goal_arm,
         end_goal_m=round(world.goal_distance(), 3), end_still_s=round(world.time - moved_at, 6),
         end_ped_m=round(float(ped_distances(crowd.pos, car.as_array()).min()), 3) if len(crowd.pos) else None,
         frames=frames, log=log, scenario=world.scenario,

@@ -91,7 +91,7 @@ class World:
     """One seeded drive's world.  ``seed`` fixes the start, the goal, the crowd and the seed
     handed to the planner (:meth:`task`); ``mirror`` is "sumo" (libsumo), "gui" (sumo-gui) or "none".  Times in
     s, distances in m.  Counters: ``pedestrian_collisions``, ``building_collisions`` (onsets)
-    and ``path_length`` (m the rear axle travelled)."""
+    and ``path_length`` (m the rear axle travelled; ``reverse_length`` of it backing up)."""
 
     def __init__(self, scenario: Scenario, seed: int, crowd: CrowdConfig = CrowdConfig(),
                  porca: PorcaParams = PorcaParams(), vehicle: VehicleParams = VehicleParams(),
@@ -114,7 +114,7 @@ class World:
         self.steps = 0
         self.contact = Contact(False, False)
         self.pedestrian_collisions = self.building_collisions = 0
-        self.path_length = 0.0
+        self.path_length = self.reverse_length = 0.0
         self.mirror = None
         if mirror != "none":
             from .sumo_bridge import SumoMirror  # libsumo loads only when mirroring
@@ -144,12 +144,14 @@ class World:
         x0, y0 = car.x, car.y
         disc_pos, disc_vel, _ = car_discs(car.x, car.y, car.yaw, car.v, self.offsets, self.radii)
         self.crowd.step(self.sim_dt, disc_pos, disc_vel, self.radii)
-        car.step(command.steer, command.accel, self.sim_dt, veh)
+        car.step(command.steer, command.accel, self.sim_dt, veh, command.gear)
         if self.mirror is not None:
             self.mirror.push(car.x, car.y, car.yaw, self.crowd.pos)
         self.steps += 1
-        self.path_length += math.hypot(car.x - x0, car.y - y0)
-        hit_ped = car.v > MIN_COLLISION_SPEED and len(
+        moved = math.hypot(car.x - x0, car.y - y0)
+        self.path_length += moved
+        self.reverse_length += moved if car.v < 0 else 0.0
+        hit_ped = abs(car.v) > MIN_COLLISION_SPEED and len(
             pedestrians_hit(car.x, car.y, car.yaw, veh.front, veh.rear, veh.half_width, self.crowd.pos,
                             self.porca.radius)) > 0
         hit_building = hits_building(car.x, car.y, car.yaw, veh.front, veh.rear, veh.half_width, self.scenario.grid)

@@ -276,7 +276,7 @@ class LetsDriveController:
                            car.v, peds_near(self.ped_pos, car.as_array()))
             self.next_decision += self.planner.decision_period * max(1, math.ceil(self.dt / self.planner.decision_period - 1e-9))
         x0, y0 = car.x, car.y
-        car.step(self.command.steer, self.command.accel, self.dt, veh)
+        car.step(self.command.steer, self.command.accel, self.dt, veh, self.command.gear)
         self.path_length += math.hypot(car.x - x0, car.y - y0)
         self._count_contacts(vehicles)
         self._count_red_light(light)
@@ -302,7 +302,7 @@ class LetsDriveController:
 
     def _count_contacts(self, vehicles: list) -> None:
         car, veh = self.car, self.vehicle
-        hit_ped = car.v > 1e-3 and len(self.ped_pos) > 0 and len(
+        hit_ped = abs(car.v) > 1e-3 and len(self.ped_pos) > 0 and len(
             pedestrians_hit(car.x, car.y, car.yaw, veh.front, veh.rear, veh.half_width, self.ped_pos, PERSON_RADIUS)) > 0
         c, s = math.cos(car.yaw), math.sin(car.yaw)
 
