@@ -94,7 +94,9 @@ class Manoeuvre:
             cfg.speed, math.sqrt(2.0 * veh.max_accel * max(left - cfg.end_tolerance, 0.0)))
         if target > 0.0 and self._would_hit_building(x, y, yaw, gear * target, steer, dt):
             target = 0.0
-        accel = min(max((gear * target - v) / dt, -veh.max_accel), veh.max_accel)
+        # Braking is full: the gear's speed limit at 0 then stops the car exactly.
+        accel = -gear * veh.max_accel if target == 0.0 else min(max((gear * target - v) / dt, -veh.max_accel),
+                                                               veh.max_accel)
         return Command(float(steer), float(accel), gear)
 
     def _blocked(self, x: float, y: float, yaw: float, gear: int, steer: float, ped_pos: np.ndarray) -> bool:
