@@ -27,6 +27,8 @@ def one_error_line(proc):
     (["collect", "--gamma", "1.5", "--out", "x"], "--gamma"),
     (["collect", "--maps", "atlantis", "--out", "x"], "unknown map"),
     (["collect", "--planner", "nh-porca", "--trials", "5", "--out", "x"], "--trials"),
+    (["collect", "--planner", "joint-pomdp", "--set", "reverse=true", "--out", "x"], "drop reverse=true"),
+    (["drive", "--planner", "lets-drive", "--set", "reverse=maybe"], "reverse must be true or false"),
     (["bench", "env", "--steps", "0"], "steps"),
     (["maps", "render", "atlantis"], "unknown map"),
     (["bench", "porca", "--agents", "0"], "agents"),

@@ -24,6 +24,9 @@ def main(argv: list[str]) -> int:
     if args.samples < 1 or not 0 < args.gamma <= 1:
         raise UserError("--samples must be >= 1 and --gamma in (0, 1]")
     jobs = batch_jobs(args, [args.planner], str(Path(args.out)))
+    if any(dict(job.planner_config).get("reverse") for job in jobs):
+        # A sample's labels are one forward steering and acceleration; a manoeuvre's commands are not.
+        raise UserError("letsdrive collect records the planners' forward actions: drop reverse=true from --set")
     from letsdrive_plugin.runs.options import make_executor
 
     from .collect import collection_rate, run_collection
