@@ -7,6 +7,7 @@ import pytest
 
 from letsdrive_plugin.driving.hybrid_astar import NoPathError, plan_manoeuvre, plan_path
 from letsdrive_plugin.physics.collision import hits_building
+from letsdrive_plugin.physics.porca import PorcaParams
 from letsdrive_plugin.physics.vehicle import CarState, VehicleParams
 from letsdrive_plugin.planners import Observation, Task, make_planner
 from letsdrive_plugin.planners.manoeuvre import Manoeuvre
@@ -14,6 +15,7 @@ from sumo_scenarios import load_scenario
 
 SC = load_scenario("test-five-arm")
 VEH = VehicleParams()
+PED_RADIUS = PorcaParams().radius
 # A car that ran past its turn into the west-north-west arm, heading out of the map, 7.5 m
 # beyond where its path to the north arm's goal turned (test-five-arm seed 70, Table II).
 DEAD_END = np.array([-14.96, 4.33, math.radians(160.2), 0.0])
@@ -67,7 +69,7 @@ def drive(manoeuvre, car, peds=np.zeros((0, 2)), seconds=40.0):
 
 
 def test_the_manoeuvre_backs_out_and_stops_where_a_forward_path_begins():
-    manoeuvre = Manoeuvre.plan(SC, VEH, DEAD_END, GOAL)
+    manoeuvre = Manoeuvre.plan(SC, VEH, DEAD_END, GOAL, PED_RADIUS)
     car, backed, ended = drive(manoeuvre, DEAD_END)
     assert ended and backed > 2.0 and car.v == 0.0
     plan_path(SC, (car.x, car.y, car.yaw), tuple(GOAL))  # no NoPathError: the way on is forward
@@ -76,10 +78,10 @@ def test_the_manoeuvre_backs_out_and_stops_where_a_forward_path_begins():
 def test_the_manoeuvre_waits_for_a_pedestrian_behind_but_not_for_one_it_moves_away_from():
     c, s = math.cos(DEAD_END[2]), math.sin(DEAD_END[2])
     behind = DEAD_END[:2] - (VEH.rear + 0.6) * np.array([c, s])
-    car, backed, ended = drive(Manoeuvre.plan(SC, VEH, DEAD_END, GOAL), DEAD_END, behind[None], seconds=5.0)
+    car, backed, ended = drive(Manoeuvre.plan(SC, VEH, DEAD_END, GOAL, PED_RADIUS), DEAD_END, behind[None], seconds=5.0)
     assert not ended and backed == 0.0
     ahead = DEAD_END[:2] + (VEH.front + 0.4) * np.array([c, s])
-    car, backed, ended = drive(Manoeuvre.plan(SC, VEH, DEAD_END, GOAL), DEAD_END, ahead[None])
+    car, backed, ended = drive(Manoeuvre.plan(SC, VEH, DEAD_END, GOAL, PED_RADIUS), DEAD_END, ahead[None])
     assert ended and backed > 2.0
 
 

@@ -31,27 +31,28 @@ class ManoeuvreConfig:
     """speed: m/s, forward or backing up.  lookahead: m, pure pursuit along the manoeuvre.
     end_tolerance: m short of a stretch's end at which the car stops.  clear: m of the arc ahead
     (or behind, backing up) checked for pedestrians; the car waits while that stretch would take
-    its footprint within ``margin`` m of a pedestrian's disc (``ped_radius`` m)."""
+    its footprint within ``margin`` m of a pedestrian's disc."""
 
     speed: float = 0.75
     lookahead: float = 1.0
     end_tolerance: float = 0.1
     clear: float = 1.0
     margin: float = 0.3
-    ped_radius: float = 0.25
 
 
 class Manoeuvre:
     """One manoeuvre: its stretches of one gear each, up to the end of the first reversing one,
-    driven by :meth:`command` until it returns None."""
+    driven by :meth:`command` until it returns None.  ``ped_radius``: m, the pedestrians' disc
+    (the crowd's)."""
 
     def __init__(self, stretches: list[tuple[np.ndarray, int]], scenario: Scenario, vehicle: VehicleParams,
-                 config: ManoeuvreConfig = ManoeuvreConfig()):
+                 ped_radius: float, config: ManoeuvreConfig = ManoeuvreConfig()):
         self.stretches, self.scenario, self.vehicle, self.config = stretches, scenario, vehicle, config
+        self.ped_radius = ped_radius
         self.current, self.index = 0, 0
 
     @classmethod
-    def plan(cls, scenario: Scenario, vehicle: VehicleParams, car: np.ndarray, goal: np.ndarray,
+    def plan(cls, scenario: Scenario, vehicle: VehicleParams, car: np.ndarray, goal: np.ndarray, ped_radius: float,
              config: ManoeuvreConfig = ManoeuvreConfig()) -> Manoeuvre | None:
         """The manoeuvre from the car (x, y, yaw, ...) towards its goal, or None where Hybrid A*
         finds none or it never backs up (a forward path the car can take by itself)."""
@@ -69,7 +70,7 @@ class Manoeuvre:
             stretches.append((path[max(a - 1, 0):b], int(gear[a])))
             if gear[a] < 0:
                 break
-        return cls(stretches, scenario, vehicle, config)
+        return cls(stretches, scenario, vehicle, ped_radius, config)
 
     def command(self, car: np.ndarray, ped_pos: np.ndarray, dt: float) -> Command | None:
         """The command for the next ``dt`` s for the car (x, y, yaw, v) among pedestrians
@@ -108,7 +109,7 @@ class Manoeuvre:
             return False
         ped_pos = np.asarray(ped_pos, float)
         now = _gaps(x, y, yaw, veh, ped_pos)
-        reach = cfg.margin + cfg.ped_radius
+        reach = cfg.margin + self.ped_radius
         for d in np.linspace(0.25, cfg.clear, 4):
             nx, ny, nyaw, _ = bicycle_step(x, y, yaw, float(gear), steer, 0.0, d, veh.wheelbase, veh.max_steer, 1.0)
             gap = _gaps(nx, ny, nyaw, veh, ped_pos)

@@ -151,12 +151,13 @@ class POMDPPlanner(Planner):
         car = obs.car
         if self.manoeuvre is None:
             self.intended.update(car)
-            dead_end = self.intended.no_path_from
-            if not (self.config.reverse and abs(car[3]) < STOPPED and self.intended.stranded(car)) or (
-                    dead_end is self._manoeuvre_from):  # one try per dead end: none is found again
+            if not (self.config.reverse and abs(car[3]) < STOPPED and self.intended.stranded(car)):
                 return None
-            self._manoeuvre_from = dead_end
-            self.manoeuvre = Manoeuvre.plan(self.task.scenario, self.task.vehicle, car, self.task.goal)
+            if self.intended.no_path_from is self._manoeuvre_from:  # one try per dead end: none is found again
+                return None
+            self._manoeuvre_from = self.intended.no_path_from
+            self.manoeuvre = Manoeuvre.plan(self.task.scenario, self.task.vehicle, car, self.task.goal,
+                                            self.porca.radius)
             if self.manoeuvre is None:
                 return None
         agents = obs.ped_pos if obs.others is None else np.concatenate([obs.ped_pos, obs.others[:, :2]])
