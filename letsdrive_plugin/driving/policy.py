@@ -129,7 +129,7 @@ def braking_bound(row, n_peds, path, field, prm):
         v_hit = max(v - prm[K_AMAX] * dt * hit, 0.0)
         return (_steps_penalty(hit, prm[K_TIME] + prm[K_ACC], gamma)
                 + gamma ** hit * prm[K_CRASH] * (v_hit * v_hit + prm[K_CRASH_BASE]))
-    restart = 2  # one step to stand, one to accelerate again
+    restart = int(2)  # one step to stand, one to accelerate again (int(): see physics.compiled)
     return (_steps_penalty(stop_steps, prm[K_TIME] + prm[K_ACC], gamma)
             + gamma ** stop_steps * (_steps_penalty(restart, prm[K_TIME] + prm[K_ACC], gamma)
                                      + gamma ** restart * cost_to_go(row, path, field, prm)))

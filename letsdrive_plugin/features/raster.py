@@ -254,7 +254,7 @@ def _polyline(img, xy, closed, frame, start, w):
         j = (i + 1) % m
         total += max(abs(ends[j, 0] - ends[i, 0]), abs(ends[j, 1] - ends[i, 1])) + 1
     px = np.empty((total, 2), np.int64)
-    n = 0
+    n = int(0)  # int(), bool() below: no literal specialisations (see physics.compiled)
     for i in range(n_seg):
         a, b = ends[i], ends[(i + 1) % m]
         if a[0] == b[0] and a[1] == b[1]:
@@ -299,10 +299,10 @@ def _rasterise(out, static, car_hist, ped_hist, path, corners, frame, start, w):
             for k in range(peds.shape[1]):
                 peds[i, k] = max(peds[i, k], static[i, k])
         car = out[t_len + 1 + t]
-        _polyline(car, _outline(car_hist[t, 0], car_hist[t, 1], car_hist[t, 2], corners), True, frame, start, w)
+        _polyline(car, _outline(car_hist[t, 0], car_hist[t, 1], car_hist[t, 2], corners), bool(True), frame, start, w)
         _normalise(car)
     if path.shape[0] > 0:
-        _polyline(out[t_len], path, False, frame, start, w)
+        _polyline(out[t_len], path, bool(False), frame, start, w)
         _normalise(out[t_len])
 
 
@@ -408,7 +408,7 @@ class HistoryRaster:
             return self.static[None]
         layout = self.layout
         x0, y1, _ = layout.frame
-        out = np.empty((len(frames), layout.size, layout.size))
+        out = np.empty((len(frames), layout.size, layout.size), np.float32)
         window = np.array([x0, y1, layout.extent / layout.size, 0.5 / (1 << layout.levels)])
         _resample(out, *self._world, frames, window)
         return out
@@ -427,10 +427,9 @@ class HistoryRaster:
         the path still ahead."""
         layout = self.layout
         out = np.empty((layout.channels, layout.size, layout.size), np.float32) if out is None else out
-        car_hist = np.asarray(car_hist, np.float64)
-        frames = self.frames(car_hist[None])
-        _rasterise(out, self.statics(frames)[0], car_hist, np.asarray(ped_hist, np.float64),
-                   np.asarray(path, np.float64), self._corners, frames[0], *self.op)
+        # A batch of one: numba then compiles the drawing for one set of argument types only.
+        self._draw(out[None], np.asarray(car_hist, np.float64)[None], np.asarray(ped_hist, np.float64)[None], path,
+                   np.zeros(1, np.int64))
         return out
 
     def images(self, car_hist: np.ndarray, ped_hist: np.ndarray, path: np.ndarray,
@@ -439,12 +438,16 @@ class HistoryRaster:
         (P, >=2) shared by the batch and each image's first path point ``path_start`` (B,)."""
         layout = self.layout
         out = np.empty((len(car_hist), layout.channels, layout.size, layout.size), np.float32)
-        car_hist = np.asarray(car_hist, np.float64)
-        frames = self.frames(car_hist)
-        _rasterise_batch(out, self.statics(frames), car_hist, np.asarray(ped_hist, np.float64),
-                         np.asarray(path, np.float64), np.asarray(path_start, np.int64), self._corners,
-                         frames, *self.op)
+        self._draw(out, car_hist, ped_hist, path, path_start)
         return out
+
+    def _draw(self, out: np.ndarray, car_hist: np.ndarray, ped_hist: np.ndarray, path: np.ndarray,
+              path_start: np.ndarray) -> None:
+        car_hist = np.ascontiguousarray(car_hist, np.float64)
+        frames = self.frames(car_hist)
+        _rasterise_batch(out, self.statics(frames), car_hist, np.ascontiguousarray(ped_hist, np.float64),
+                         np.ascontiguousarray(path, np.float64), np.asarray(path_start, np.int64), self._corners,
+                         frames, *self.op)
 
     def reference(self, car_hist: np.ndarray, ped_hist: np.ndarray, path: np.ndarray) -> np.ndarray:
         """The paper's construction, slowly: draw each channel at the fine resolution with

@@ -373,7 +373,7 @@ def linear_program3(lines, n, n_hard, begin, max_speed, result, scratch):
             bl = math.sqrt(bx * bx + by * by)
             m = _add_line(scratch, m, ax, ay, bx / bl, by / bl)
         keep_x, keep_y = result[0], result[1]
-        if linear_program2(scratch, m, max_speed, -dy, dx, True, 0.0, result) < m:
+        if linear_program2(scratch, m, max_speed, -dy, dx, bool(True), 0.0, result) < m:
             # Only float error can make this fail; keep the previous answer.
             result[0], result[1] = keep_x, keep_y
         distance = det(dx, dy, px - result[0], py - result[1])
@@ -382,6 +382,6 @@ def linear_program3(lines, n, n_hard, begin, max_speed, result, scratch):
 @kernel
 def solve_velocity(lines, n, n_hard, max_speed, ox, oy, w, result, scratch):
     """The ORCA velocity: the LP optimum, or the least-violating velocity if infeasible."""
-    fail = linear_program2(lines, n, max_speed, ox, oy, False, w, result)
+    fail = linear_program2(lines, n, max_speed, ox, oy, bool(False), w, result)
     if fail < n:
         linear_program3(lines, n, n_hard, fail, max_speed, result, scratch)

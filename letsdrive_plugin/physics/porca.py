@@ -233,8 +233,8 @@ def _pedestrian_constraints(i, row, pos, vel, sweep, obstacles, cfg, dt, cc, edg
     r = cfg[P_RADIUS]
     k, cc.range_sq[row] = _pedestrian_neighbours(i, sweep, cfg, nb[row], cc.nb_d[row])
     cc.k[row] = k
-    cc.n_obs[row] = obstacle_lines(px, py, vx, vy, r, cfg[P_VMAX], cfg[P_TAU_OBST], obstacles, cc.obs_lines[row], 0,
-                                  edges)
+    cc.n_obs[row] = obstacle_lines(px, py, vx, vy, r, cfg[P_VMAX], cfg[P_TAU_OBST], obstacles, cc.obs_lines[row],
+                                   int(0), edges)
     inv_tau, inv_dt = 1.0 / cfg[P_TAU], 1.0 / dt
     for q in range(k):
         j = nb[row, q]
@@ -394,14 +394,14 @@ def crowd_step(pos, vel, pref, patience, n_peds, veh_pos, veh_vel, veh_r,
     every pedestrian moves by v dt.
     """
     # One row of constraints, reused pedestrian after pedestrian: it stays in cache.
-    cc = _no_constraints(1, obstacles.point.shape[0], cfg)
+    cc = _no_constraints(int(1), obstacles.point.shape[0], cfg)
     buf = solve_buffers(obstacles.point.shape[0], cfg, veh_pos.shape[0])
     edges = edge_buffers(obstacles)
     sweep = sweep_order(pos, n_peds)
     new_vel = np.empty((n_peds, 2))
     for i in range(n_peds):
-        _pedestrian_constraints(i, 0, pos, vel, sweep, obstacles, cfg, dt, cc, edges)
-        patience[i] = _solve_pedestrian(i, 0, cc, pos, vel, pref[i, 0], pref[i, 1], patience[i], n_peds, veh_pos,
+        _pedestrian_constraints(i, int(0), pos, vel, sweep, obstacles, cfg, dt, cc, edges)
+        patience[i] = _solve_pedestrian(i, int(0), cc, pos, vel, pref[i, 0], pref[i, 1], patience[i], n_peds, veh_pos,
                                         veh_vel, veh_r, cfg, dt, buf)
         new_vel[i, 0], new_vel[i, 1] = buf.result[0], buf.result[1]
     for i in range(n_peds):
@@ -424,7 +424,7 @@ def vehicle_velocity(disc_pos, disc_r, car_vel, pref_x, pref_y, heading, cone_ha
     lines[0, 2], lines[0, 3] = math.cos(heading - cone_half_angle), math.sin(heading - cone_half_angle)
     lines[1, 0], lines[1, 1] = 0.0, 0.0
     lines[1, 2], lines[1, 3] = -math.cos(heading + cone_half_angle), -math.sin(heading + cone_half_angle)
-    n = 2
+    n = int(2)
     edges = edge_buffers(obstacles)
     for c in range(disc_pos.shape[0]):
         if n + obstacles.point.shape[0] < lines.shape[0]:
@@ -465,12 +465,13 @@ def pedestrian_responses(i, prefs, pos, vel, patience, n_peds, veh_pos, veh_vel,
                          obstacles, cfg, dt):
     """PORCA velocity (G, 2) of pedestrian ``i`` for each candidate preferred velocity in
     ``prefs`` (G, 2), everybody else as they are: the attentive prediction of the belief."""
-    cc = _no_constraints(1, obstacles.point.shape[0], cfg)
-    _pedestrian_constraints(i, 0, pos, vel, sweep_order(pos, n_peds), obstacles, cfg, dt, cc, edge_buffers(obstacles))
+    cc = _no_constraints(int(1), obstacles.point.shape[0], cfg)
+    _pedestrian_constraints(i, int(0), pos, vel, sweep_order(pos, n_peds), obstacles, cfg, dt, cc,
+                            edge_buffers(obstacles))
     buf = solve_buffers(obstacles.point.shape[0], cfg, veh_pos.shape[0])
     out = np.empty((prefs.shape[0], 2))
     for g in range(prefs.shape[0]):
-        _solve_pedestrian(i, 0, cc, pos, vel, prefs[g, 0], prefs[g, 1], patience[i], n_peds, veh_pos, veh_vel, veh_r,
-                          cfg, dt, buf)
+        _solve_pedestrian(i, int(0), cc, pos, vel, prefs[g, 0], prefs[g, 1], patience[i], n_peds, veh_pos, veh_vel,
+                          veh_r, cfg, dt, buf)
         out[g, 0], out[g, 1] = buf.result[0], buf.result[1]
     return out
