@@ -284,30 +284,43 @@ def test_value_depth_leaves_the_shallower_nodes_to_rollouts(checkpoint):
         make_planner("lets-drive", checkpoint=str(out), value_depth=-1)
 
 
-def test_value_off_path_leaves_the_nodes_far_from_the_path_to_rollouts(checkpoint):
-    """A node whose car is more than ``value_off_path`` m from its path point (the value net's
-    labels never were) takes the default policy's rollout; the nodes nearer take the net's value."""
-    out, _ = checkpoint
-    from letsdrive_plugin.despot.tree import BeliefNode
+def _off_path(nets, state):
     from letsdrive_plugin.driving.layout import CAR_PATH_INDEX, CAR_X, CAR_Y
 
+    near = nets.path[int(state[CAR_PATH_INDEX])]
+    return np.hypot(state[CAR_X] - near[0], state[CAR_Y] - near[1]) > 0.05
+
+
+def _slower(nets, state):
+    from letsdrive_plugin.driving.layout import CAR_V
+
+    return state[CAR_V] < 1.5  # the car starts at 1 m/s: the tree's accelerations reach 1.5
+
+
+@pytest.mark.parametrize("option, limit, unvalued", [("value_off_path", 0.05, _off_path),
+                                                     ("value_min_speed", 1.5, _slower)])
+def test_nodes_the_value_net_never_saw_are_left_to_rollouts(checkpoint, option, limit, unvalued):
+    """A node whose car is more than ``value_off_path`` m from its path point, or slower than
+    ``value_min_speed`` (states the value net's labels never were, or were only the expert's
+    short waits), takes the default policy's rollout; the others take the net's value."""
+    out, _ = checkpoint
+    from letsdrive_plugin.despot.tree import BeliefNode
+
     planner = make_planner("lets-drive", checkpoint=str(out), trials=12, upper_bound="zero", value_depth=0,
-                           value_off_path=0.05)
+                           **{option: limit})
     planner.reset(_task())
     planner.act(_obs())
     tree, nets = planner.solver.tree, planner.nets
     bounded = [BeliefNode(tree, i) for i in range(tree.n_beliefs) if tree.bf[i, 0] > -np.inf]
-    off = []
+    left = []
     for b in bounded:
-        state = nets.images([b])[1][0]
-        near = nets.path[int(state[CAR_PATH_INDEX])]
-        off.append(np.hypot(state[CAR_X] - near[0], state[CAR_Y] - near[1]) > 0.05)
+        left.append(unvalued(nets, nets.images([b])[1][0]))
         learned = _net_value(planner, [b]) * b.weight
-        assert (b.default_value != pytest.approx(learned, rel=1e-5)) if off[-1] else \
+        assert (b.default_value != pytest.approx(learned, rel=1e-5)) if left[-1] else \
             (b.default_value == pytest.approx(learned, rel=1e-5))
-    assert 0 < sum(off) == planner.stats()["unvalued"] < len(bounded)
-    with pytest.raises(UserError, match="value_off_path"):
-        make_planner("lets-drive", checkpoint=str(out), value_off_path=-1.0)
+    assert 0 < sum(left) == planner.stats()["unvalued"] < len(bounded)
+    with pytest.raises(UserError, match=option):
+        make_planner("lets-drive", checkpoint=str(out), **{option: -1.0})
 
 
 def test_a_one_hot_prior_leads_the_first_trials(checkpoint):

@@ -92,12 +92,14 @@ class ModelParams:
         check_distance("wall_creep", self.wall_creep)
 
 
-def check_distance(name: str, value, positive: bool = False) -> None:
-    """Raise a ValueError unless ``value`` is a number of metres >= 0 (> 0 with ``positive``)."""
+def check_distance(name: str, value, positive: bool = False, unit: str = "m") -> None:
+    """Raise a ValueError unless ``value`` is a number of metres (or m/s with ``unit="m/s"``)
+    >= 0 (> 0 with ``positive``)."""
     bad = (isinstance(value, bool) or not isinstance(value, (int, float)) or value != value or value < 0
            or (positive and value == 0))
     if bad:
-        raise ValueError(f"{name} must be a distance {'>' if positive else '>='} 0 m, got {value!r}")
+        kind = {"m": "distance", "m/s": "speed"}[unit]
+        raise ValueError(f"{name} must be a {kind} {'>' if positive else '>='} 0 {unit}, got {value!r}")
 
 
 SLOTS = ("dt", "speed_noise", "heading_noise", "lookahead", "goal_tolerance", "pos_res", "vel_res", "front", "rear",

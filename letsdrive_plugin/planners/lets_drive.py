@@ -18,7 +18,10 @@ and LeTS-Drive-Imitation, the policy net alone.
   ``value_off_path=m`` leaves a node whose car is more than m metres from its path point to the
   rollouts too: the expert's drives, the value net's labels, kept within 0.3 m of their path,
   and a car past a turn or out round a pedestrian is in states no label valued (default: no
-  limit).
+  limit).  ``value_min_speed=v`` leaves a node whose car moves slower than v m/s to the rollouts:
+  the net's values at a standstill were the expert's short waits (off by 20 on LeTS-Drive's own
+  standing states), and a search that trusts them stands until the timeout (default 0: every
+  node).
   The default is d = 2 (the root and its children roll out), not the paper's 0 (every new
   node): the value net learned from collision-free drives cannot see a crash a step ahead,
   and on both map sets the search with rollouts near the root collides far less
@@ -61,15 +64,15 @@ class NetGuidance:
     -> (n,)) adds to each node's learned value what valuing progress along the path misses
     (:meth:`~letsdrive_plugin.driving.model.CrowdDrivingPOMDP.detour`): the value net learned
     from an expert that kept to its path and has never seen a turn overshot.  Nodes whose car
-    is more than ``value_off_path`` m from its path point get no learned value (NaN), so the
-    solver rolls them out."""
+    is more than ``value_off_path`` m from its path point, or moves slower than
+    ``value_min_speed`` m/s, get no learned value (NaN), so the solver rolls them out."""
 
     def __init__(self, net: NetRunner, raster: HistoryRaster, n_peds: int, prior: bool = True, value: bool = True,
                  value_depth: int = VALUE_DEPTH, detour: Callable[[np.ndarray], np.ndarray] | None = None,
-                 value_off_path: float = math.inf):
+                 value_off_path: float = math.inf, value_min_speed: float = 0.0):
         self.net, self.raster, self.n_peds, self.detour = net, raster, n_peds, detour
         self.use_prior, self.use_value, self.value_depth = prior, value, value_depth
-        self.value_off_path = value_off_path
+        self.value_off_path, self.value_min_speed = value_off_path, value_min_speed
         self.calls = 0
         self.raster_s = self.nets_s = 0.0  # wall seconds drawing images / in the nets since set_context
         self._last = None
@@ -135,6 +138,8 @@ class NetGuidance:
                 near = self.path[states[:, CAR_PATH_INDEX].astype(np.int64)]
                 off = np.hypot(states[:, CAR_X] - near[:, 0], states[:, CAR_Y] - near[:, 1]) > self.value_off_path
                 value[off] = np.nan  # the expert's drives kept within 0.3 m of their path: no label out here
+            if self.use_value and self.value_min_speed > 0:
+                value[states[:, CAR_V] < self.value_min_speed] = np.nan  # its waits were the expert's short ones
             self._last = (key, joint_prior(steer, accel), value)
             self.calls += 1
         return self._last[1], self._last[2]
@@ -154,21 +159,23 @@ class LetsDrive(POMDPPlanner):
     ``value_depth`` is the shallowest depth whose new nodes take the value net's bound."""
 
     def __init__(self, config: POMDPPlannerConfig, checkpoint: str | None = None, prior: bool = True,
-                 value: bool = True, value_depth: int = VALUE_DEPTH, value_off_path: float = math.inf):
+                 value: bool = True, value_depth: int = VALUE_DEPTH, value_off_path: float = math.inf,
+                 value_min_speed: float = 0.0):
         super().__init__(True, config)
         if int(value_depth) != value_depth or value_depth < 0:
             raise ValueError(f"value_depth must be a non-negative integer, got {value_depth!r}")
         check_distance("value_off_path", value_off_path)
+        check_distance("value_min_speed", value_min_speed, unit="m/s")
         self.net, self.manifest = load_runner(checkpoint)
         self.layout = checkpoint_layout(self.manifest)  # the images the nets were trained on
         self.use_prior, self.use_value, self.value_depth = prior, value, int(value_depth)
-        self.value_off_path = float(value_off_path)
+        self.value_off_path, self.value_min_speed = float(value_off_path), float(value_min_speed)
 
     def guidance(self, task: Task) -> NetGuidance:
         self.history = History(self.layout.frames)
         self.nets = NetGuidance(self.net, HistoryRaster(task.scenario, self.layout, task.vehicle), self.params.n_peds,
                                 self.use_prior, self.use_value, self.value_depth, self.model.detour,
-                                self.value_off_path)
+                                self.value_off_path, self.value_min_speed)
         return self.nets
 
     def observe(self, obs: Observation, path: np.ndarray) -> None:
@@ -216,9 +223,9 @@ class LetsDriveImitation(Planner):
 
 
 def lets_drive(checkpoint: str | None = None, prior: bool = True, value: bool = True, value_depth: int = VALUE_DEPTH,
-               value_off_path: float = math.inf, **options) -> LetsDrive:
+               value_off_path: float = math.inf, value_min_speed: float = 0.0, **options) -> LetsDrive:
     planner = LetsDrive(POMDPPlannerConfig.from_flat(GUIDED_SEARCH, **options), checkpoint, prior, value, value_depth,
-                        value_off_path)
+                        value_off_path, value_min_speed)
     planner.name = "lets-drive" if prior and value else ("lets-drive-prior" if prior else "lets-drive-value")
     return planner
 
