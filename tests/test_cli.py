@@ -29,6 +29,7 @@ def one_error_line(proc):
     (["collect", "--planner", "nh-porca", "--trials", "5", "--out", "x"], "--trials"),
     (["collect", "--planner", "joint-pomdp", "--set", "reverse=true", "--out", "x"], "drop reverse=true"),
     (["drive", "--planner", "lets-drive", "--set", "reverse=maybe"], "reverse must be true or false"),
+    (["drive", "--planner", "joint-pomdp", "--set", "belief_smoothing=2"], "belief_smoothing must be a probability"),
     (["bench", "env", "--steps", "0"], "steps"),
     (["maps", "render", "atlantis"], "unknown map"),
     (["bench", "porca", "--agents", "0"], "agents"),

@@ -251,6 +251,22 @@ def test_a_decision_with_a_trial_budget_is_repeatable():
     assert out[0] == out[1]
 
 
+@pytest.mark.parametrize("smoothing", [0.05, 0.005])
+def test_the_planners_belief_smoothing_is_a_yielding_walkers_chance_of_walking_on_distracted(smoothing):
+    """A walker standing beside a standing car: had she been distracted she would have walked
+    on, so the belief's mass on her walking distracted is what ``belief_smoothing`` puts back
+    at each update, and nothing else."""
+    t = task(arm_to=2)
+    x, y, yaw = SC.ego_starts[0]
+    p = make_planner("decoupled-pomdp", trials=1, belief_smoothing=smoothing)
+    p.reset(t)
+    for k in range(8):
+        p.act(Observation(0.3 * k, np.array([x, y, yaw, 0.0]), np.array([[x - 1.0, y + 1.6]]), np.zeros((1, 2)),
+                          t.goal))
+    walking_distracted = p.belief.probs[0][:-1, DISTRACTED].sum()
+    assert smoothing / 2 < walking_distracted < 2 * smoothing
+
+
 def test_decoupled_planner_stops_for_a_pedestrian_standing_on_its_path():
     # (The joint planner, at the trial budgets affordable here, does not always: BENCHMARKS.md.)
     name = "decoupled-pomdp"

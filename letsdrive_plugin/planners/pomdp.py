@@ -53,7 +53,9 @@ class POMDPPlannerConfig:
     action does not: braking for a pedestrian at a tight turn, not swerving past the turn into
     a dead end (there is no reverse gear); 0: off.  reverse: a car standing where no forward
     path leads to its goal backs out of the dead end (:mod:`.manoeuvre`), then searches on;
-    off (the paper's car, which has no reverse gear) by default."""
+    off (the paper's car, which has no reverse gear) by default.  belief_smoothing: the
+    probability each belief update spreads evenly over every pedestrian's intentions and modes,
+    in [0, 1] (the authors' 0.05; :class:`~letsdrive_plugin.driving.belief.BeliefParams`)."""
 
     search: DespotConfig = DRIVING_SEARCH
     rate_hz: float = 3.0
@@ -67,6 +69,7 @@ class POMDPPlannerConfig:
     goal_follow: float = 0.0
     shield: float = 0.0
     reverse: bool = False
+    belief_smoothing: float = BeliefParams.smoothing
 
     def __post_init__(self):
         self.model_params()  # a bad name or value fails here, not mid-drive
@@ -74,6 +77,9 @@ class POMDPPlannerConfig:
             check_distance(name, getattr(self, name))
         if not isinstance(self.reverse, bool):
             raise ValueError(f"reverse must be true or false, got {self.reverse!r}")
+        b = self.belief_smoothing
+        if isinstance(b, bool) or not isinstance(b, (int, float)) or not 0 <= b <= 1:
+            raise ValueError(f"belief_smoothing must be a probability in [0, 1], got {b!r}")
 
     def model_params(self, **overrides) -> ModelParams:
         """The crowd-driving model's settings this configuration names."""
@@ -91,10 +97,10 @@ class POMDPPlannerConfig:
 
 class POMDPPlanner(Planner):
     def __init__(self, joint: bool, config: POMDPPlannerConfig = POMDPPlannerConfig(), rewards: Rewards = Rewards(),
-                 porca: PorcaParams = PorcaParams(), belief: BeliefParams = BeliefParams()):
+                 porca: PorcaParams = PorcaParams()):
         self.joint = joint
         self.name = "joint-pomdp" if joint else "decoupled-pomdp"
-        self.config, self.rewards, self.porca, self.belief_params = config, rewards, porca, belief
+        self.config, self.rewards, self.porca = config, rewards, porca
         self.decision_period = 1.0 / config.rate_hz
         self._stats: dict = {}
 
@@ -104,7 +110,7 @@ class POMDPPlanner(Planner):
         self.params = c.model_params(dt=self.decision_period)
         self.model = CrowdDrivingPOMDP(task.scenario, task.vehicle, self.joint, self.params, self.rewards, self.porca)
         self.solver = Despot(self.model, c.search, self.guidance(task))
-        self.belief = CrowdBelief(task.scenario, self.porca, task.vehicle, self.belief_params)
+        self.belief = CrowdBelief(task.scenario, self.porca, task.vehicle, BeliefParams(smoothing=c.belief_smoothing))
         self.rng = np.random.default_rng(task.seed)
         self.intended = IntendedPath(task.scenario, task.vehicle, task.goal, c.replan_offset, task.path, self.params.lookahead)
         self.manoeuvre: Manoeuvre | None = None
