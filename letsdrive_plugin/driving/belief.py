@@ -52,6 +52,11 @@ class BeliefParams:
     min_walking_speed: float = 0.5
     range: float = 50.0
 
+    def __post_init__(self):
+        b = self.smoothing
+        if isinstance(b, bool) or not isinstance(b, (int, float)) or not 0 <= b <= 1:
+            raise ValueError(f"belief_smoothing must be a probability in [0, 1], got {b!r}")
+
 
 @njit(cache=True)
 def _walking_directions(pos, goal_nodes, grid, roadmap, min_clear):

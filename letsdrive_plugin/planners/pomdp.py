@@ -73,19 +73,21 @@ class POMDPPlannerConfig:
 
     def __post_init__(self):
         self.model_params()  # a bad name or value fails here, not mid-drive
+        self.belief_params()
         for name in ("goal_follow", "shield"):
             check_distance(name, getattr(self, name))
         if not isinstance(self.reverse, bool):
             raise ValueError(f"reverse must be true or false, got {self.reverse!r}")
-        b = self.belief_smoothing
-        if isinstance(b, bool) or not isinstance(b, (int, float)) or not 0 <= b <= 1:
-            raise ValueError(f"belief_smoothing must be a probability in [0, 1], got {b!r}")
 
     def model_params(self, **overrides) -> ModelParams:
         """The crowd-driving model's settings this configuration names."""
         return ModelParams(motion_model=self.motion_model, upper_bound=self.upper_bound,
                            leaf_distance=self.leaf_distance, ped_margin=self.ped_margin, wall_front=self.wall_front,
                            wall_creep=self.wall_creep, **overrides)
+
+    def belief_params(self) -> BeliefParams:
+        """The pedestrian belief's settings this configuration names."""
+        return BeliefParams(smoothing=self.belief_smoothing)
 
     @classmethod
     def from_flat(cls, base: DespotConfig = DRIVING_SEARCH, **options) -> "POMDPPlannerConfig":
@@ -110,7 +112,7 @@ class POMDPPlanner(Planner):
         self.params = c.model_params(dt=self.decision_period)
         self.model = CrowdDrivingPOMDP(task.scenario, task.vehicle, self.joint, self.params, self.rewards, self.porca)
         self.solver = Despot(self.model, c.search, self.guidance(task))
-        self.belief = CrowdBelief(task.scenario, self.porca, task.vehicle, BeliefParams(smoothing=c.belief_smoothing))
+        self.belief = CrowdBelief(task.scenario, self.porca, task.vehicle, c.belief_params())
         self.rng = np.random.default_rng(task.seed)
         self.intended = IntendedPath(task.scenario, task.vehicle, task.goal, c.replan_offset, task.path, self.params.lookahead)
         self.manoeuvre: Manoeuvre | None = None
