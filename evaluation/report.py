@@ -100,18 +100,26 @@ def failures_markdown(rows: list[dict]) -> list[str]:
     def end(r, key):
         return "-" if r.get(key) is None else f"{r[key]:.1f}"
 
+    def first_contact(r):
+        c = (r.get("ped_contacts") or [None])[0]
+        return "-" if c is None else (f"{c['side']}, car {c['car_speed']:.1f} m/s; closing: car "
+                                      f"{c['car_closing']:.1f}, pedestrian {c['ped_closing']:.1f} m/s")
+
     md = ["# Failed drives", "",
           f"{len(failed)} of {len(rows)} drives collided or did not arrive. \"end\": where the drive ended — m from",
           "the goal, s the car had stood still by then, m to the nearest pedestrian (\"-\": not recorded).",
+          "First pedestrian contact: the side of the car she touched, its speed, and how fast each closed on",
+          "the other along the contact normal (a walker walking into a slow car shows a small car closing speed).",
           "A drive with a trial budget replays bit for bit; one with a CPU-time budget replays the same",
           "start, goal and crowd, its searches as fast as the machine allows.", "",
           "| planner | settings | map | seed | outcome | contacts (building / pedestrian) | time (s) "
-          "| end: from goal (m) | end: standing (s) | end: nearest pedestrian (m) | replay |",
-          "|" + "---|" * 11]
+          "| end: from goal (m) | end: standing (s) | end: nearest pedestrian (m) | first pedestrian contact "
+          "| replay |",
+          "|" + "---|" * 12]
     for r in failed:
         md.append(f"| {r['planner']} | {r.get('settings') or '-'} | {r['map']} | {r['seed']} | {r['outcome']} "
                   f"| {r['building_collisions']} / {r['ped_collisions']} | {r['time']:.1f} | {end(r, 'end_goal_m')} "
-                  f"| {end(r, 'end_still_s')} | {end(r, 'end_ped_m')} | `{replay_command(r)}` |")
+                  f"| {end(r, 'end_still_s')} | {end(r, 'end_ped_m')} | {first_contact(r)} | `{replay_command(r)}` |")
     return md
 
 

@@ -6,6 +6,7 @@ from letsdrive_plugin.physics.collision import (
     footprint_outline,
     hits_building,
     pedestrians_hit,
+    touched_side,
 )
 from sumo_scenarios import load_scenario
 
@@ -44,3 +45,17 @@ def test_outline_points_are_on_the_footprint():
     on_edge = np.isclose(lon, F) | np.isclose(lon, -R) | np.isclose(np.abs(lat), W)
     assert on_edge.all() and len(pts) >= 4 * 2
     assert np.max(np.hypot(*np.diff(pts, axis=0).T)) <= 0.5 + 1e-9
+
+
+def test_the_touched_side_is_the_nearest_with_its_normal_toward_the_point():
+    yaw = math.radians(90)  # heading north: the car's left is west
+
+    def at(lon, lat):
+        return 10 - lat, 5 + lon
+
+    for (lon, lat), side, normal in (((3.8, 0.1), "front", (1, 0)), ((3.4, 0.0), "front", (1, 0)),
+                                     ((-0.9, -0.2), "rear", (-1, 0)), ((1.0, 0.85), "left", (0, 1)),
+                                     ((2.0, -1.1), "right", (0, -1))):
+        got, point, n = touched_side(*at(lon, lat), 10.0, 5.0, yaw, F, R, W)
+        assert got == side and np.allclose(n, normal, atol=1e-9)
+        assert -R <= point[0] <= F and abs(point[1]) <= W

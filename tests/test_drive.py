@@ -1,3 +1,4 @@
+import math
 from dataclasses import replace
 
 import numpy as np
@@ -77,6 +78,22 @@ def test_stop_on_collision_ends_the_drive():
     r = run_drive(DriveConfig(map="cross-10", seed=0, mirror="none", stop_on_collision=True,
                               crowd=CrowdConfig(n_peds=300, spawn_clearance=0.0)))
     assert r.outcome == "collision" and r.collision
+
+
+def test_a_pedestrian_contact_says_where_and_who_closed_on_whom():
+    world = World(load_scenario("cross-10"), 0, CrowdConfig(n_peds=1), mirror="none")
+    car = world.car
+    car.v = 1.0
+    c, s = math.cos(car.yaw), math.sin(car.yaw)
+    world.crowd.pos[0] = car.x + 3.4 * c, car.y + 3.4 * s  # just inside the front bumper
+    world.crowd.vel[0] = 0.0
+    outcome = world.advance(Command(0.0, 0.0))
+    world.close()
+    assert outcome.new_pedestrian and len(world.ped_contacts) == 1
+    contact = world.ped_contacts[0].row()
+    assert contact["side"] == "front" and contact["car_speed"] == pytest.approx(1.0)
+    assert contact["car_closing"] == pytest.approx(1.0, abs=1e-6)
+    assert abs(contact["ped_closing"]) <= contact["ped_speed"] + 1e-3
 
 
 def test_bad_drive_settings_are_rejected():

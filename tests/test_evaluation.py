@@ -310,9 +310,13 @@ def test_failures_list_each_failed_drive_with_where_it_ended_and_its_replay():
             {**base, "seed": 2, "success": False, "collision": False, "outcome": "timeout",
              "end_goal_m": 9.25, "end_still_s": 85.0, "end_ped_m": 3.0},
             {**base, "seed": 3, "success": True, "collision": True, "outcome": "success", "ped_collisions": 1,
-             "time": 31.0, "settings": "peds=20,max_time=60", "planner_config": {}}]
+             "time": 31.0, "settings": "peds=20,max_time=60", "planner_config": {},
+             "ped_contacts": [{"time": 12.3, "car_speed": 0.42, "side": "left", "ped_speed": 1.2,
+                               "ped_closing": 1.1, "car_closing": 0.05}]}]
     lines = [line for line in failures_markdown(rows) if line.startswith("| lets-drive")]
     assert len(lines) == 2 and "2 of 3 drives" in "\n".join(failures_markdown(rows))
     assert "| 2 | timeout | 0 / 0 | 120.0 | 9.2 | 85.0 | 3.0 |" in lines[1]
     assert "`letsdrive drive --map test-five-arm --planner lets-drive --seed 2 --set wall_front=3.7`" in lines[1]
+    assert "| 3.0 | - | `letsdrive" in lines[1]
+    assert "| left, car 0.4 m/s; closing: car 0.1, pedestrian 1.1 m/s |" in lines[0]
     assert "| - | - | - |" in lines[0] and "--seed 3 --peds 20 --max-time 60`" in lines[0]

@@ -81,6 +81,25 @@ def hits_building(x, y, yaw, front, rear, half_width, grid):
     return footprint_clearance(x, y, yaw, front, rear, half_width, grid, 0.0) <= 0.0
 
 
+SIDES = ("front", "rear", "left", "right")
+
+
+def touched_side(px: float, py: float, x: float, y: float, yaw: float, front: float, rear: float,
+                 half_width: float) -> tuple[str, np.ndarray, np.ndarray]:
+    """Which side of the footprint about (x, y, yaw) the point (px, py) touches — the side
+    nearest to it, one of :data:`SIDES` — with that side's nearest point (2,) in the car's
+    frame (m, x ahead, y left) and the unit normal (2,), car frame, from the footprint toward
+    the point (the side's outward normal when the point lies inside)."""
+    c, s = math.cos(yaw), math.sin(yaw)
+    lon, lat = c * (px - x) + s * (py - y), -s * (px - x) + c * (py - y)
+    k = int(np.argmin((front - lon, lon + rear, half_width - lat, half_width + lat)))
+    point = np.array([min(max(lon, -rear), front), min(max(lat, -half_width), half_width)])
+    away = np.array([lon, lat]) - point
+    gap = math.hypot(*away)
+    normal = away / gap if gap > 1e-9 else np.array(((1.0, 0.0), (-1.0, 0.0), (0.0, 1.0), (0.0, -1.0))[k])
+    return SIDES[k], point, normal
+
+
 def car_discs(x: float, y: float, yaw: float, v: float, offsets: np.ndarray, radii: np.ndarray):
     """The car as PORCA discs: positions (C, 2), velocities (C, 2), radii (C,)."""
     c, s = math.cos(yaw), math.sin(yaw)

@@ -124,6 +124,7 @@ class DriveResult:
     end_goal_m: float
     end_still_s: float
     end_ped_m: float | None
+    ped_contacts: list[dict]  # each pedestrian collision's onset, PedestrianContact.row()
     frames: list[Frame] = field(default_factory=list, repr=False)
     log: list[Decision] = field(default_factory=list, repr=False)
     scenario: Scenario | None = field(default=None, repr=False)  # the map driven, for renders and samples
@@ -231,5 +232,5 @@ def _loop(config: DriveConfig, world: World, planner: Planner, on_step) -> Drive
         path_length=float(world.path_length), reverse_m=round(world.reverse_length, 6), start_arm=world.start_arm, goal_arm=world.goal_arm,
         end_goal_m=round(world.goal_distance(), 3), end_still_s=round(world.time - moved_at, 6),
         end_ped_m=round(float(ped_distances(crowd.pos, car.as_array()).min()), 3) if len(crowd.pos) else None,
-        frames=frames, log=log, scenario=world.scenario,
+        ped_contacts=[c.row() for c in world.ped_contacts], frames=frames, log=log, scenario=world.scenario,
     )

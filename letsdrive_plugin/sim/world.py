@@ -23,7 +23,7 @@ import numpy as np
 from sumo_scenarios import Scenario, UserError
 
 from ..driving.goal import goal_reached
-from ..physics.collision import car_discs, hits_building, pedestrians_hit
+from ..physics.collision import car_discs, hits_building, pedestrians_hit, touched_side
 from ..physics.porca import PorcaParams
 from ..physics.vehicle import CarState, VehicleParams, wrap_angle
 from ..planners import Command, Observation, Task
@@ -45,6 +45,28 @@ class Contact:
     @property
     def any(self) -> bool:
         return self.pedestrian or self.building
+
+
+@dataclass(frozen=True)
+class PedestrianContact:
+    """How one pedestrian collision began, to tell a car that drove into a walker from a
+    walker who walked into a slow car: the step's time (s), the car's speed (m/s, negative
+    reversing), the side of its footprint she touched (front, rear, left, right), her speed,
+    and how fast each closed on the other along the contact normal (m/s; positive: toward
+    the other).  The car's closing speed is its velocity at the touched point, turning
+    included."""
+
+    time: float
+    car_speed: float
+    side: str
+    ped_speed: float
+    ped_closing: float
+    car_closing: float
+
+    def row(self) -> dict:
+        return {"time": round(self.time, 6), "car_speed": round(self.car_speed, 3), "side": self.side,
+                "ped_speed": round(self.ped_speed, 3), "ped_closing": round(self.ped_closing, 3),
+                "car_closing": round(self.car_closing, 3)}
 
 
 @dataclass(frozen=True)
@@ -91,7 +113,8 @@ class World:
     """One seeded drive's world.  ``seed`` fixes the start, the goal, the crowd and the seed
     handed to the planner (:meth:`task`); ``mirror`` is "sumo" (libsumo), "gui" (sumo-gui) or "none".  Times in
     s, distances in m.  Counters: ``pedestrian_collisions``, ``building_collisions`` (onsets)
-    and ``path_length`` (m the rear axle travelled; ``reverse_length`` of it backing up)."""
+    and ``path_length`` (m the rear axle travelled; ``reverse_length`` of it backing up);
+    ``ped_contacts`` describes each pedestrian collision's onset."""
 
     def __init__(self, scenario: Scenario, seed: int, crowd: CrowdConfig = CrowdConfig(),
                  porca: PorcaParams = PorcaParams(), vehicle: VehicleParams = VehicleParams(),
@@ -114,6 +137,7 @@ class World:
         self.steps = 0
         self.contact = Contact(False, False)
         self.pedestrian_collisions = self.building_collisions = 0
+        self.ped_contacts: list[PedestrianContact] = []
         self.path_length = self.reverse_length = 0.0
         self.mirror = None
         if mirror != "none":
@@ -141,7 +165,7 @@ class World:
         """Advance ``sim_dt`` s: the crowd reacts to the car where it is, then the car moves
         under ``command``; returns the contacts after the move and the drive's status."""
         car, veh = self.car, self.vehicle
-        x0, y0 = car.x, car.y
+        x0, y0, yaw0 = car.x, car.y, car.yaw
         disc_pos, disc_vel, _ = car_discs(car.x, car.y, car.yaw, car.v, self.offsets, self.radii)
         self.crowd.step(self.sim_dt, disc_pos, disc_vel, self.radii)
         car.step(command.steer, command.accel, self.sim_dt, veh, command.gear)
@@ -151,16 +175,29 @@ class World:
         moved = math.hypot(car.x - x0, car.y - y0)
         self.path_length += moved
         self.reverse_length += moved if car.v < 0 else 0.0
-        hit_ped = abs(car.v) > MIN_COLLISION_SPEED and len(
-            pedestrians_hit(car.x, car.y, car.yaw, veh.front, veh.rear, veh.half_width, self.crowd.pos,
-                            self.porca.radius)) > 0
+        hit = pedestrians_hit(car.x, car.y, car.yaw, veh.front, veh.rear, veh.half_width, self.crowd.pos,
+                              self.porca.radius) if abs(car.v) > MIN_COLLISION_SPEED else []
+        hit_ped = len(hit) > 0
         hit_building = hits_building(car.x, car.y, car.yaw, veh.front, veh.rear, veh.half_width, self.scenario.grid)
         before, contact = self.contact, Contact(bool(hit_ped), bool(hit_building))
         self.contact = contact
         new_ped, new_building = contact.pedestrian and not before.pedestrian, contact.building and not before.building
         self.pedestrian_collisions += int(new_ped)
+        if new_ped:
+            self.ped_contacts.append(self._describe_contact(hit[0], wrap_angle(car.yaw - yaw0) / self.sim_dt))
         self.building_collisions += int(new_building)
         return StepOutcome(contact, new_ped, new_building, self._status())
+
+    def _describe_contact(self, ped: int, yaw_rate: float) -> PedestrianContact:
+        car, veh = self.car, self.vehicle
+        side, point, normal = touched_side(*self.crowd.pos[ped], car.x, car.y, car.yaw, veh.front, veh.rear,
+                                           veh.half_width)
+        c, s = math.cos(car.yaw), math.sin(car.yaw)
+        vx, vy = self.crowd.vel[ped]
+        ped_vel = np.array([c * vx + s * vy, -s * vx + c * vy])  # in the car's frame
+        point_vel = np.array([car.v - yaw_rate * point[1], yaw_rate * point[0]])
+        return PedestrianContact(self.time, float(car.v), side, float(math.hypot(vx, vy)),
+                                 float(-ped_vel @ normal), float(point_vel @ normal))
 
     def _status(self) -> str:
         if self.contact.any and self.stop_on_collision:
