@@ -10,6 +10,7 @@ Both decide at 3 Hz with a 0.3 s CPU budget per search, or a fixed trial count
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, fields, replace
 
 import numpy as np
@@ -33,6 +34,7 @@ DRIVING_SEARCH = DespotConfig(scenarios=20, depth=9, xi=0.95, pruning=0.0, time=
 # The 45 joint actions make an eager expansion bound ~45 x K new nodes, most of them never
 # visited: the joint planners bound them lazily (DespotConfig.lazy).
 JOINT_SEARCH = replace(DRIVING_SEARCH, lazy=True)
+EXPERT_STRETCH = 2.0  # m a joint planner's car drives on the expert's decisions before it searches again
 
 
 @dataclass(frozen=True)
@@ -55,7 +57,12 @@ class POMDPPlannerConfig:
     path leads to its goal backs out of the dead end (:mod:`.manoeuvre`), then searches on;
     off (the paper's car, which has no reverse gear) by default.  belief_smoothing: the
     probability each belief update spreads evenly over every pedestrian's intentions and modes,
-    in [0, 1] (the authors' 0.05; :class:`~letsdrive_plugin.driving.belief.BeliefParams`)."""
+    in [0, 1] (the authors' 0.05; :class:`~letsdrive_plugin.driving.belief.BeliefParams`).
+    expert_after: s; a joint-action planner whose car has stood this long decides as the
+    Decoupled expert does (pure pursuit along the path, DESPOT over the three accelerations on
+    the same belief and budget) until it has driven ``EXPERT_STRETCH`` m on: the 45-action tree
+    is two levels deep before a crowd and can stand until the timeout where the expert's
+    three-action tree sees far enough to creep through; inf (default): never."""
 
     search: DespotConfig = DRIVING_SEARCH
     rate_hz: float = 3.0
@@ -70,12 +77,14 @@ class POMDPPlannerConfig:
     shield: float = 0.0
     reverse: bool = False
     belief_smoothing: float = BeliefParams.smoothing
+    expert_after: float = math.inf
 
     def __post_init__(self):
         self.model_params()  # a bad name or value fails here, not mid-drive
         self.belief_params()
         for name in ("goal_follow", "shield"):
             check_distance(name, getattr(self, name))
+        check_distance("expert_after", self.expert_after, unit="s")
         if not isinstance(self.reverse, bool):
             raise ValueError(f"reverse must be true or false, got {self.reverse!r}")
 
@@ -117,6 +126,12 @@ class POMDPPlanner(Planner):
         self.intended = IntendedPath(task.scenario, task.vehicle, task.goal, c.replan_offset, task.path, self.params.lookahead)
         self.manoeuvre: Manoeuvre | None = None
         self._manoeuvre_from = None  # the dead end a manoeuvre was last planned from
+        self.expert: tuple[CrowdDrivingPOMDP, Despot] | None = None  # for a joint planner's car that stood too long
+        if self.joint and c.expert_after < math.inf:
+            model = CrowdDrivingPOMDP(task.scenario, task.vehicle, False, self.params, self.rewards, self.porca)
+            self.expert = model, Despot(model, replace(DRIVING_SEARCH, time=c.search.time, trials=c.search.trials))
+        self._stood_since: float | None = None  # s, when the car last came to a stand
+        self._expert_from: np.ndarray | None = None  # where the expert took over (x, y), while it drives
 
     def guidance(self, task: Task) -> Guidance | None:
         """What guides the search (none: plain DESPOT)."""
@@ -134,23 +149,45 @@ class POMDPPlanner(Planner):
         if backing_out is not None:
             self._stats = {"manoeuvre": True}
             return backing_out
+        expert = self._expert_decides(obs)
+        model, solver = self.expert if expert else (self.model, self.solver)
         row = np.array([car[0], car[1], car[2], car[3], idx], float)
         states, dirs = self.belief.sample(row, self.config.search.scenarios, self.params.n_peds, self.rng, obs.others)
-        self.model.set_context(path, self.task.goal, dirs, self.task.goal_heading)
-        result = self.solver.search(states, self.rng, self._shield(car))
+        model.set_context(path, self.task.goal, dirs, self.task.goal_heading)
+        result = solver.search(states, self.rng, None if expert else self._shield(car))
         s = result.stats
-        self._stats = {"trials": s.trials, "nodes": s.nodes, "overruled": s.overruled,
+        self._stats = {"trials": s.trials, "nodes": s.nodes, "overruled": s.overruled, "expert": expert,
                        "unvalued": s.unvalued, "max_depth": s.max_depth,
                        "mean_depth": s.mean_depth,
                        "root_lower": s.root_lower, "root_upper": s.root_upper, "search_s": s.time_total,
                        "model_s": s.time_model, "bounds_s": s.time_bounds, "tree_s": s.time_tree}
         veh = self.task.vehicle
-        if self.joint:
+        if self.joint and not expert:
             steer, accel = joint_command(result.action, veh)
             if np.hypot(car[0] - self.task.goal[0], car[1] - self.task.goal[1]) >= self.config.goal_follow:
                 return Command(steer, accel)
             return Command(self._path_steer(car, path, idx), accel)
         return Command(self._path_steer(car, path, idx), acceleration(result.action, veh))
+
+    def _expert_decides(self, obs: Observation) -> bool:
+        """Whether the Decoupled expert takes this decision (``expert_after``): from the car's
+        having stood that long until it has driven ``EXPERT_STRETCH`` m on."""
+        if self.expert is None:
+            return False
+        car = obs.car
+        if self._expert_from is not None:
+            if math.hypot(car[0] - self._expert_from[0], car[1] - self._expert_from[1]) < EXPERT_STRETCH:
+                return True
+            self._expert_from = None
+        if abs(car[3]) >= STOPPED:
+            self._stood_since = None
+            return False
+        if self._stood_since is None:
+            self._stood_since = obs.time
+        if obs.time - self._stood_since < self.config.expert_after:
+            return False
+        self._expert_from, self._stood_since = car[:2].copy(), None
+        return True
 
     def _update_path(self, obs: Observation) -> Command | None:
         """Follow the intended path to the car; with ``reverse``, where the car stands in a dead

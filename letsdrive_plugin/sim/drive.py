@@ -116,6 +116,7 @@ class DriveResult:
     path_length: float
     reverse_m: float  # of path_length, backing out of dead ends (planners with reverse=true)
     manoeuvre_decisions: int  # decisions a manoeuvre out of a dead end took instead of a search
+    expert_decisions: int  # a joint planner's decisions the Decoupled expert took (expert_after)
     mean_peds_near: float
     start_arm: int
     goal_arm: int
@@ -143,15 +144,17 @@ class DecisionStats:
         self.near: list[int] = []
         self.braking = False
         self.decelerations = 0
-        self.backing_out = 0
+        self.backing_out = self.by_expert = 0
 
     def add(self, ms: float, trials: int | None, accel: float, speed: float, peds_near: int,
-            backing_out: bool = False) -> None:
+            backing_out: bool = False, by_expert: bool = False) -> None:
         """One decision: its time (ms), its search's trials, the commanded acceleration (m/s^2)
         at the car's speed (m/s), the pedestrians within ``NEAR_RADIUS``, and whether a
-        manoeuvre out of a dead end gave the command instead of a search."""
+        manoeuvre out of a dead end gave the command instead of a search, or the Decoupled
+        expert's search instead of a joint planner's."""
         self.ms.append(ms)
         self.backing_out += int(backing_out)
+        self.by_expert += int(by_expert)
         self.trials.append(trials)
         brake = accel < 0 and speed > 1e-3
         self.decelerations += int(brake and not self.braking)
@@ -163,6 +166,7 @@ class DecisionStats:
         ms = np.asarray(self.ms[1:] or self.ms or [0.0])
         searched = [t for t in self.trials if t is not None]  # a manoeuvre's decisions search nothing
         return {"decelerations": self.decelerations, "decisions": len(ms), "manoeuvre_decisions": self.backing_out,
+                "expert_decisions": self.by_expert,
                 "decision_ms_mean": float(ms.mean()),
                 "decision_ms_p95": float(np.percentile(ms, 95)),
                 "trials_per_decision": float(np.mean(searched)) if searched else None,
@@ -207,7 +211,8 @@ def _loop(config: DriveConfig, world: World, planner: Planner, on_step) -> Drive
             command = planner.act(obs)
             planned = planner.stats()
             stats.add((time.perf_counter() - t0) * 1e3, planned.get("trials"), command.accel, car.v,
-                      peds_near(crowd.pos, car.as_array()), planned.get("manoeuvre", False))
+                      peds_near(crowd.pos, car.as_array()), planned.get("manoeuvre", False),
+                      planned.get("expert", False))
             if config.log_decisions:
                 log.append(Decision(obs, command.steer, command.accel, planner.intended_path()))
             believed = planner.believed_intentions() if config.record else None
