@@ -412,3 +412,38 @@ def test_a_joint_planner_hands_a_car_that_stood_too_long_to_the_expert_until_it_
     assert not decide(2.1, 2.6, 0.0)[1]  # a new stand starts its own clock
     with pytest.raises(ValueError, match="expert_after must be a duration >= 0 s"):
         make_planner("joint-pomdp", expert_after=-1)
+
+
+def _right_turn_path():
+    """(P, 3) 20 m east along y = -2.5, a quarter circle of 5 m radius to the right, 20 m south."""
+    east = np.linspace(-30.0, -10.0, 81)
+    arc = np.linspace(0.0, -math.pi / 2, 33)[1:]
+    cx, cy = -10.0, -7.5
+    south = np.linspace(cy - 0.25, cy - 20.0, 80)
+    return np.concatenate([np.stack([east, np.full(81, -2.5), np.zeros(81)], 1),
+                           np.stack([cx + 5 * np.sin(-arc), cy + 5 * np.cos(arc), arc], 1),
+                           np.stack([np.full(80, -5.0), south, np.full(80, -math.pi / 2)], 1)])
+
+
+def test_the_intended_path_measures_its_turn_near_the_car():
+    path = IntendedPath(SC, VEH, np.array([-5.0, -27.5]), reference=_right_turn_path())
+    turns = {}
+    for x in np.arange(-30.0, -10.9, 0.5):  # the car's nearest point follows it a step at a time
+        path.update(np.array([x, -2.5, 0.0, 1.0]))
+        turns[x] = math.degrees(path.turn_near(5.0, 10.0))
+    # 10 m ahead of x = -15 reaches 5 m into the 7.85 m arc; from x = -11 the whole arc
+    assert turns[-30.0] == 0.0 and turns[-15.0] == pytest.approx(57.3, abs=3.0)
+    assert turns[-11.0] == pytest.approx(90.0, abs=1.0)
+
+
+def test_a_joint_planner_hands_tight_turns_to_the_expert_with_expert_turn():
+    reference = _right_turn_path()
+    task = Task(SC, VEH, reference[-1, :2], SC.ego_goal_node(0), seed=0, path=reference)
+    none = np.zeros((0, 2))
+    planner = make_planner("joint-pomdp", trials=3, expert_turn=80)
+    planner.reset(task)
+    for t, x in enumerate(np.arange(-30.0, -10.9, 1.0)):
+        planner.act(Observation(0.3 * t, np.array([x, -2.5, 0.0, 1.0]), none, none, task.goal))
+        assert planner.stats()["expert"] == (x >= -13.0)  # 10 m ahead covers 80 deg of the arc from -13.0
+    with pytest.raises(ValueError, match="expert_turn must be an angle >= 0 deg"):
+        make_planner("joint-pomdp", expert_turn="sharp")

@@ -81,6 +81,15 @@ class IntendedPath:
         forward path leads from (nearly) its pose to the goal: a dead end without reverse."""
         return self._lost and self._no_path_from is not None and not self._moved_since_failure(car)
 
+    def turn_near(self, behind: float, ahead: float) -> float:
+        """rad the path's heading sweeps from ``behind`` m before the car's nearest point to
+        ``ahead`` m after it (0 before there is a path)."""
+        if self.path is None:
+            return 0.0
+        along = np.concatenate(([0.0], np.cumsum(np.hypot(*np.diff(self.path[:, :2], axis=0).T))))
+        lo, hi = np.searchsorted(along, (along[self.index] - behind, along[self.index] + ahead))
+        return float(np.ptp(np.unwrap(self.path[lo:hi + 1, 2])))
+
     def remaining(self) -> np.ndarray:
         """(P', 2) the path from the car's nearest point on (a view)."""
         return self.path[self.index:, :2]

@@ -35,6 +35,7 @@ DRIVING_SEARCH = DespotConfig(scenarios=20, depth=9, xi=0.95, pruning=0.0, time=
 # visited: the joint planners bound them lazily (DespotConfig.lazy).
 JOINT_SEARCH = replace(DRIVING_SEARCH, lazy=True)
 EXPERT_STRETCH = 2.0  # m a joint planner's car drives on the expert's decisions before it searches again
+EXPERT_TURN_REACH = (5.0, 10.0)  # m behind and ahead of the car over which expert_turn measures the path's turn
 
 
 @dataclass(frozen=True)
@@ -62,7 +63,12 @@ class POMDPPlannerConfig:
     Decoupled expert does (pure pursuit along the path, DESPOT over the three accelerations on
     the same belief and budget) until it has driven ``EXPERT_STRETCH`` m on: the 45-action tree
     is two levels deep before a crowd and can stand until the timeout where the expert's
-    three-action tree sees far enough to creep through; inf (default): never."""
+    three-action tree sees far enough to creep through; inf (default): never.  expert_turn:
+    degrees; a joint-action planner also decides as the expert wherever its path turns by more
+    than this between ``EXPERT_TURN_REACH`` m behind and ahead of the car: in the tight turns
+    (a right turn round a kerb) the joint search swerves past the walkers on the inside of the
+    turn, past the turn itself, where the expert brakes on its path (BENCHMARKS.md, Table II,
+    "Tight turns"); inf (default): never."""
 
     search: DespotConfig = DRIVING_SEARCH
     rate_hz: float = 3.0
@@ -78,6 +84,7 @@ class POMDPPlannerConfig:
     reverse: bool = False
     belief_smoothing: float = BeliefParams.smoothing
     expert_after: float = math.inf
+    expert_turn: float = math.inf
 
     def __post_init__(self):
         self.model_params()  # a bad name or value fails here, not mid-drive
@@ -85,6 +92,7 @@ class POMDPPlannerConfig:
         for name in ("goal_follow", "shield"):
             check_distance(name, getattr(self, name))
         check_distance("expert_after", self.expert_after, unit="s")
+        check_distance("expert_turn", self.expert_turn, unit="deg")
         if not isinstance(self.reverse, bool):
             raise ValueError(f"reverse must be true or false, got {self.reverse!r}")
 
@@ -126,8 +134,8 @@ class POMDPPlanner(Planner):
         self.intended = IntendedPath(task.scenario, task.vehicle, task.goal, c.replan_offset, task.path, self.params.lookahead)
         self.manoeuvre: Manoeuvre | None = None
         self._manoeuvre_from = None  # the dead end a manoeuvre was last planned from
-        self.expert: tuple[CrowdDrivingPOMDP, Despot] | None = None  # for a joint planner's car that stood too long
-        if self.joint and c.expert_after < math.inf:
+        self.expert: tuple[CrowdDrivingPOMDP, Despot] | None = None  # for a joint planner's stands and tight turns
+        if self.joint and min(c.expert_after, c.expert_turn) < math.inf:
             model = CrowdDrivingPOMDP(task.scenario, task.vehicle, False, self.params, self.rewards, self.porca)
             self.expert = model, Despot(model, replace(DRIVING_SEARCH, time=c.search.time, trials=c.search.trials))
         self._stood_since: float | None = None  # s, when the car last came to a stand
@@ -170,10 +178,13 @@ class POMDPPlanner(Planner):
         return Command(self._path_steer(car, path, idx), acceleration(result.action, veh))
 
     def _expert_decides(self, obs: Observation) -> bool:
-        """Whether the Decoupled expert takes this decision (``expert_after``): from the car's
-        having stood that long until it has driven ``EXPERT_STRETCH`` m on."""
+        """Whether the Decoupled expert takes this decision: in a tight turn (``expert_turn``),
+        or from the car's having stood ``expert_after`` s until it has driven
+        ``EXPERT_STRETCH`` m on."""
         if self.expert is None:
             return False
+        if math.degrees(self.intended.turn_near(*EXPERT_TURN_REACH)) > self.config.expert_turn:
+            return True
         car = obs.car
         if self._expert_from is not None:
             if math.hypot(car[0] - self._expert_from[0], car[1] - self._expert_from[1]) < EXPERT_STRETCH:
