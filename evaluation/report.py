@@ -1,4 +1,4 @@
-"""summary.md and summary.csv: Table-I-style tables per map set and per map, with their
+"""summary.md and summary.csv: Table-I-style tables per map set, per map and per turn, with their
 plots beside them (summary.png per map set, summary-maps.png per map), and claims.md, the
 paper's claims checked per map set, where LeTS-Drive drove."""
 from __future__ import annotations
@@ -32,11 +32,35 @@ def map_set_of(name: str) -> str:
     return "custom"
 
 
-def _groups(rows: list[dict], per_map: bool) -> dict[tuple, list[dict]]:
+TURN_CLASSES = 45.0  # deg: a drive whose goal arm leaves more than this right or left of its start is a turn
+
+
+def turn_of(row: dict) -> str | None:
+    """"right", "ahead" or "left": how the drive's goal arm leaves its start (``turn_deg``;
+    None in rows from before it was recorded)."""
+    turn = row.get("turn_deg")
+    if turn is None:
+        return None
+    return "right" if turn < -TURN_CLASSES else "left" if turn > TURN_CLASSES else "ahead"
+
+
+def _where(row: dict, level: str) -> str | None:
+    if level == "map":
+        return row["map"]
+    if level == "turn":
+        turn = turn_of(row)
+        return None if turn is None else f"{map_set_of(row['map'])}, {turn}"
+    return map_set_of(row["map"])
+
+
+def _groups(rows: list[dict], level: str) -> dict[tuple, list[dict]]:
+    """Rows by (where, planner, settings), where is the map set, the map, or the map set and
+    the turn (``level`` "map_set", "map", "turn")."""
     groups: dict[tuple, list[dict]] = defaultdict(list)
     for r in rows:
-        where = r["map"] if per_map else map_set_of(r["map"])
-        groups[(where, r["planner"], r.get("settings", ""))].append(r)
+        where = _where(r, level)
+        if where is not None:
+            groups[(where, r["planner"], r.get("settings", ""))].append(r)
     return dict(sorted(groups.items()))
 
 
@@ -49,14 +73,21 @@ def write_summary(rows: list[dict], out_dir: Path, columns: tuple[str, ...] = CO
           f"{len(rows)} drives. Rates ± binomial standard error; time-to-goal over successful drives;",
           "decelerations are braking onsets per drive; decision times are per planner decision.", ""]
     csv_rows = []
-    for title, per_map in (("Per map set", False), ("Per map", True)):
-        md += [f"## {title}", "", "| " + " | ".join(("map set" if not per_map else "map", "planner", "settings", "drives", *headers)) + " |",
+    for title, level, column in (("Per map set", "map_set", "map set"), ("Per map", "map", "map"),
+                                 ("Per turn", "turn", "map set, turn")):
+        groups = _groups(rows, level)
+        if not groups:
+            continue
+        md += [f"## {title}", ""]
+        if level == "turn":
+            md += [f"The goal arm more than {TURN_CLASSES:.0f}° right or left of the start arm's heading, or ahead.", ""]
+        md += ["| " + " | ".join((column, "planner", "settings", "drives", *headers)) + " |",
                "|" + "---|" * (4 + len(headers))]
-        for (where, planner, settings), group in _groups(rows, per_map).items():
+        for (where, planner, settings), group in groups.items():
             s = summarize(group)
             md.append("| " + " | ".join([where, planner, settings or "-", str(len(group))]
                                         + [s[c].fmt(1 if c in ONE_DECIMAL else 3) for c in columns]) + " |")
-            csv_rows.append({"level": "map" if per_map else "map_set", "where": where, "planner": planner,
+            csv_rows.append({"level": level, "where": where, "planner": planner,
                              "settings": settings, "drives": len(group),
                              **{f"{c}_{k}": getattr(s[c], k) for c in columns for k in ("mean", "se", "n")}})
         md.append("")
@@ -68,8 +99,8 @@ def write_summary(rows: list[dict], out_dir: Path, columns: tuple[str, ...] = CO
     md_path, csv_path = out_dir / "summary.md", out_dir / "summary.csv"
     md_path.write_text("\n".join(md + ["![per map set](summary.png)", "", "![per map](summary-maps.png)", ""]))
     if rows:
-        plot_groups(_groups(rows, per_map=False), out_dir / "summary.png", f"{len(rows)} drives, per map set")
-        plot_groups(_groups(rows, per_map=True), out_dir / "summary-maps.png", f"{len(rows)} drives, per map")
+        plot_groups(_groups(rows, "map_set"), out_dir / "summary.png", f"{len(rows)} drives, per map set")
+        plot_groups(_groups(rows, "map"), out_dir / "summary-maps.png", f"{len(rows)} drives, per map")
     with open(csv_path, "w", newline="") as f:
         if csv_rows:
             w = csv.DictWriter(f, fieldnames=list(csv_rows[0]))
@@ -170,7 +201,7 @@ def write_report(runs: list[Path], out: Path) -> Path:
         run = Path(run)
         rows = read_rows(run)
         md += [f"## {run}", "", f"{len(rows)} drives.", "", header, "|" + "---|" * 8]
-        for (where, planner, settings), group in _groups(rows, per_map=False).items():
+        for (where, planner, settings), group in _groups(rows, "map_set").items():
             st = summarize(group)
             md.append("| " + " | ".join([where, planner, settings or "-", str(len(group))] + [
                 st[c].fmt(1 if c in ("time_to_goal", "decelerations") else 3)

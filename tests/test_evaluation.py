@@ -39,6 +39,22 @@ def test_metrics_follow_the_paper_definitions():
     assert s["success_rate"].se == pytest.approx((0.75 * 0.25 / 20) ** 0.5)
 
 
+def test_the_summary_splits_each_map_set_by_the_drives_turn(tmp_path):
+    from evaluation.report import turn_of, write_summary
+
+    turns = (-110.0, -30.0, 0.0, 85.0)
+    rows = [dict(ROW, map="test-five-arm", seed=i, turn_deg=turns[i % 4], success=i % 4 != 0,
+                 outcome="timeout" if i % 4 == 0 else "success", time_to_goal=None if i % 4 == 0 else 20.0,
+                 time=120.0, building_collisions=0, ped_collisions=0) for i in range(8)]
+    assert [turn_of(r) for r in rows[:4]] == ["right", "ahead", "ahead", "left"]
+    md = write_summary(rows, tmp_path)[0].read_text()
+    per_turn = md.split("## Per turn")[1]
+    assert "| test, right | p | s | 2 | 0.000 ± 0.000 | 0.000 ± 0.000 |" in per_turn
+    assert "| test, ahead | p | s | 4 |" in per_turn and "| test, left | p | s | 2 |" in per_turn
+    old = [{k: v for k, v in r.items() if k != "turn_deg"} for r in rows]  # rows from before turn_deg
+    assert turn_of(old[0]) is None and "## Per turn" not in write_summary(old, tmp_path)[0].read_text()
+
+
 def test_the_paper_claims_compare_planners_on_the_drives_they_share():
     """LeTS-Drive against the expert on four shared drives (and one only it ran): safer, 0.75 x
     the expert's time where both arrived, fewer brakes; a trial-budget row does not count."""

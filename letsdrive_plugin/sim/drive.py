@@ -14,6 +14,7 @@ figure does not depend on the planner's decision rate.
 """
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field, fields
@@ -120,6 +121,7 @@ class DriveResult:
     mean_peds_near: float
     start_arm: int
     goal_arm: int
+    turn_deg: float  # from the start arm's heading to the goal arm's (negative: right)
     # Where the drive ended, to tell a timeout's kind without replaying it: m from the goal, s
     # the car had stood (< STILL_SPEED) by then, m to the nearest pedestrian (None: nobody).
     end_goal_m: float
@@ -235,6 +237,7 @@ def _loop(config: DriveConfig, world: World, planner: Planner, on_step) -> Drive
         ped_collisions=ped_hits, building_collisions=building_hits, time=t,
         time_to_goal=t if outcome.status == "success" else None, **stats.summary(),
         path_length=float(world.path_length), reverse_m=round(world.reverse_length, 6), start_arm=world.start_arm, goal_arm=world.goal_arm,
+        turn_deg=round(math.degrees(world.turn), 1),
         end_goal_m=round(world.goal_distance(), 3), end_still_s=round(world.time - moved_at, 6),
         end_ped_m=round(float(ped_distances(crowd.pos, car.as_array()).min()), 3) if len(crowd.pos) else None,
         ped_contacts=[c.row() for c in world.ped_contacts], frames=frames, log=log, scenario=world.scenario,

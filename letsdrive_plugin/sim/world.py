@@ -114,7 +114,8 @@ class World:
     handed to the planner (:meth:`task`); ``mirror`` is "sumo" (libsumo), "gui" (sumo-gui) or "none".  Times in
     s, distances in m.  Counters: ``pedestrian_collisions``, ``building_collisions`` (onsets)
     and ``path_length`` (m the rear axle travelled; ``reverse_length`` of it backing up);
-    ``ped_contacts`` describes each pedestrian collision's onset."""
+    ``ped_contacts`` describes each pedestrian collision's onset.  ``turn``: rad from the start
+    arm's heading to the goal arm's (negative: a right turn)."""
 
     def __init__(self, scenario: Scenario, seed: int, crowd: CrowdConfig = CrowdConfig(),
                  porca: PorcaParams = PorcaParams(), vehicle: VehicleParams = VehicleParams(),
@@ -131,6 +132,7 @@ class World:
         self.goal = scenario.ego_goals[self.goal_arm]
         # The car leaves its goal arm outward, opposite to a start on that arm facing the junction.
         self.goal_heading = float(wrap_angle(scenario.ego_starts[self.goal_arm][2] + math.pi))
+        self.turn = float(wrap_angle(self.goal_heading - scenario.ego_starts[self.start_arm][2]))
         self.offsets, self.radii = vehicle.discs()
         disc_pos, _, _ = car_discs(self.car.x, self.car.y, self.car.yaw, self.car.v, self.offsets, self.radii)
         self.crowd = Crowd(scenario, np.random.default_rng(seeds[1]), crowd, porca, keep_clear=disc_pos)
