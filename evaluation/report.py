@@ -5,11 +5,13 @@ from __future__ import annotations
 
 import csv
 import json
+import math
 import os
 from collections import defaultdict
+from functools import lru_cache
 from pathlib import Path
 
-from sumo_scenarios import UserError, map_sets
+from sumo_scenarios import UserError, load_scenario, map_sets
 
 from .claims import LETS_DRIVE, claims_markdown
 from .metrics import summarize
@@ -35,10 +37,23 @@ def map_set_of(name: str) -> str:
 TURN_CLASSES = 45.0  # deg: a drive whose goal arm leaves more than this right or left of its start is a turn
 
 
+@lru_cache(maxsize=None)
+def _arm_turns(map_name: str) -> dict[tuple[int, int], float] | None:
+    try:
+        sc = load_scenario(map_name)
+    except UserError:  # a user's map that is no longer where the rows say
+        return None
+    n = len(sc.ego_starts)
+    return {(a, b): math.degrees(sc.arm_turn(a, b)) for a in range(n) for b in range(n)}
+
+
 def turn_of(row: dict) -> str | None:
-    """"right", "ahead" or "left": how the drive's goal arm leaves its start (``turn_deg``;
-    None in rows from before it was recorded)."""
+    """"right", "ahead" or "left": how the drive's goal arm leaves its start (``turn_deg``, or
+    for rows from before it was recorded their map's arms; None where neither is known)."""
     turn = row.get("turn_deg")
+    if turn is None and "start_arm" in row:
+        turns = _arm_turns(row["map"])
+        turn = None if turns is None else turns.get((row["start_arm"], row["goal_arm"]))
     if turn is None:
         return None
     return "right" if turn < -TURN_CLASSES else "left" if turn > TURN_CLASSES else "ahead"
@@ -190,22 +205,27 @@ def _paper_rows(table: dict) -> list[str]:
 
 
 def write_report(runs: list[Path], out: Path) -> Path:
-    """One markdown report comparing evaluation folders: each run's per-map-set table and plots
-    (linked, relative to the report), then the paper's Tables I and II for reference."""
+    """One markdown report comparing evaluation folders: each run's tables per map set and per
+    turn, its plots (linked, relative to the report), then the paper's Tables I and II for
+    reference."""
     from .paper import TABLE_I, TABLE_II
 
     out = Path(out)
     md = ["# Evaluation report", ""]
-    header = "| map set | planner | settings | drives | collision rate | success rate | time-to-goal (s) | # decelerations |"
+    metrics = "| planner | settings | drives | collision rate | success rate | time-to-goal (s) | # decelerations |"
     for run in runs:
         run = Path(run)
         rows = read_rows(run)
-        md += [f"## {run}", "", f"{len(rows)} drives.", "", header, "|" + "---|" * 8]
-        for (where, planner, settings), group in _groups(rows, "map_set").items():
-            st = summarize(group)
-            md.append("| " + " | ".join([where, planner, settings or "-", str(len(group))] + [
-                st[c].fmt(1 if c in ("time_to_goal", "decelerations") else 3)
-                for c in ("collision_rate", "success_rate", "time_to_goal", "decelerations")]) + " |")
+        md += [f"## {run}", "", f"{len(rows)} drives."]
+        for level, column in (("map_set", "map set"), ("turn", "map set, turn")):
+            groups = _groups(rows, level)
+            if groups:
+                md += ["", f"| {column} {metrics}", "|" + "---|" * 8]
+            for (where, planner, settings), group in groups.items():
+                st = summarize(group)
+                md.append("| " + " | ".join([where, planner, settings or "-", str(len(group))] + [
+                    st[c].fmt(1 if c in ("time_to_goal", "decelerations") else 3)
+                    for c in ("collision_rate", "success_rate", "time_to_goal", "decelerations")]) + " |")
         if (run / "summary.png").exists():
             md += ["", f"![{run} per map set]({os.path.relpath(run / 'summary.png', out.parent)})"]
         md.append("")

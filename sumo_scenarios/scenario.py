@@ -99,6 +99,12 @@ class Scenario:
         """Roadmap node of the ego goal on ``arm``."""
         return len(self.waypoints) - len(self.ego_goals) + arm
 
+    def arm_turn(self, start: int, goal: int) -> float:
+        """rad from the heading of a start on arm ``start`` to the heading leaving along arm
+        ``goal``, in (-pi, pi] (negative: a right turn)."""
+        turn = self.ego_starts[goal][2] + math.pi - self.ego_starts[start][2]
+        return float(math.atan2(math.sin(turn), math.cos(turn)))
+
     def clearance_at(self, x: float, y: float) -> float:
         """Distance (m) from (x, y) to the nearest building, 0 inside one."""
         r, c = world_to_cell(self, x, y)

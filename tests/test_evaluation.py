@@ -246,6 +246,7 @@ def test_a_report_compares_runs_beside_the_paper(cli, tmp_path):
     assert "| train | decoupled-pomdp | peds=30,max_time=120,trials=100 | 100 | 0.010 ± 0.010 | 1.000 ± 0.000 |" in text
     assert "| lets-drive | 0.002 | 0.998 | 29.6 ± 0.41 | 18.2 ± 0.54 |" in text and "Table II, test Map 3" in text
     assert "train-table/summary.png" in text
+    assert "| map set, turn | planner |" in text and "| train, right | decoupled-pomdp | peds=30,max_time=120,trials=100 |" in text
     bad = cli("report", tmp_path / "nothing", "-o", out)
     assert bad.returncode == 2 and "not an evaluation folder" in bad.stderr
 

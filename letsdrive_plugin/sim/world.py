@@ -132,7 +132,7 @@ class World:
         self.goal = scenario.ego_goals[self.goal_arm]
         # The car leaves its goal arm outward, opposite to a start on that arm facing the junction.
         self.goal_heading = float(wrap_angle(scenario.ego_starts[self.goal_arm][2] + math.pi))
-        self.turn = float(wrap_angle(self.goal_heading - scenario.ego_starts[self.start_arm][2]))
+        self.turn = scenario.arm_turn(self.start_arm, self.goal_arm)
         self.offsets, self.radii = vehicle.discs()
         disc_pos, _, _ = car_discs(self.car.x, self.car.y, self.car.yaw, self.car.v, self.offsets, self.radii)
         self.crowd = Crowd(scenario, np.random.default_rng(seeds[1]), crowd, porca, keep_clear=disc_pos)
