@@ -391,29 +391,6 @@ def test_a_pose_with_no_path_is_not_searched_again_until_the_car_moves(monkeypat
     assert len(calls) == 2
 
 
-def test_a_joint_planner_hands_a_car_that_stood_too_long_to_the_expert_until_it_drives_on():
-    x, y, yaw = SC.ego_starts[0]
-    task = Task(SC, VEH, SC.ego_goals[2], SC.ego_goal_node(2), seed=0)
-    none = np.zeros((0, 2))
-    planner = make_planner("joint-pomdp", trials=3, expert_after=1.0)
-    planner.reset(task)
-
-    def decide(t, along, v):
-        car = np.array([x + along * math.cos(yaw), y + along * math.sin(yaw), yaw, v])
-        command = planner.act(Observation(t, car, none, none, task.goal))
-        return command, planner.stats()["expert"], car
-
-    assert not decide(0.0, 0.0, 0.0)[1]  # standing, not yet long enough
-    assert not decide(0.6, 0.0, 0.0)[1]
-    command, expert, car = decide(1.2, 0.0, 0.0)
-    assert expert and command.steer == planner._path_steer(car, planner.intended.path, planner.intended.index)
-    assert decide(1.5, 1.0, 1.0)[1]  # 1 m on: still the expert's
-    assert not decide(1.8, 2.5, 1.0)[1]  # 2.5 m on: the joint search again
-    assert not decide(2.1, 2.6, 0.0)[1]  # a new stand starts its own clock
-    with pytest.raises(ValueError, match="expert_after must be a duration >= 0 s"):
-        make_planner("joint-pomdp", expert_after=-1)
-
-
 def _right_turn_path():
     """(P, 3) 20 m east along y = -2.5, a quarter circle of 5 m radius to the right, 20 m south."""
     east = np.linspace(-30.0, -10.0, 81)

@@ -94,11 +94,11 @@ class ModelParams:
 
 def check_distance(name: str, value, positive: bool = False, unit: str = "m") -> None:
     """Raise a ValueError unless ``value`` is a number of metres (or of the ``unit`` given:
-    "m/s", "s", "deg") >= 0 (> 0 with ``positive``)."""
+    "m/s", "deg") >= 0 (> 0 with ``positive``)."""
     bad = (isinstance(value, bool) or not isinstance(value, (int, float)) or value != value or value < 0
            or (positive and value == 0))
     if bad:
-        kind = {"m": "distance", "m/s": "speed", "s": "duration", "deg": "angle"}[unit]
+        kind = {"m": "distance", "m/s": "speed", "deg": "angle"}[unit]
         article = "an" if kind[0] in "aeiou" else "a"
         raise ValueError(f"{name} must be {article} {kind} {'>' if positive else '>='} 0 {unit}, got {value!r}")
 

@@ -34,7 +34,6 @@ DRIVING_SEARCH = DespotConfig(scenarios=20, depth=9, xi=0.95, pruning=0.0, time=
 # The 45 joint actions make an eager expansion bound ~45 x K new nodes, most of them never
 # visited: the joint planners bound them lazily (DespotConfig.lazy).
 JOINT_SEARCH = replace(DRIVING_SEARCH, lazy=True)
-EXPERT_STRETCH = 2.0  # m a joint planner's car drives on the expert's decisions before it searches again
 EXPERT_TURN_REACH = (5.0, 10.0)  # m behind and ahead of the car over which expert_turn measures the path's turn
 
 
@@ -59,16 +58,12 @@ class POMDPPlannerConfig:
     off (the paper's car, which has no reverse gear) by default.  belief_smoothing: the
     probability each belief update spreads evenly over every pedestrian's intentions and modes,
     in [0, 1] (the authors' 0.05; :class:`~letsdrive_plugin.driving.belief.BeliefParams`).
-    expert_after: s; a joint-action planner whose car has stood this long decides as the
-    Decoupled expert does (pure pursuit along the path, DESPOT over the three accelerations on
-    the same belief and budget) until it has driven ``EXPERT_STRETCH`` m on: the 45-action tree
-    is two levels deep before a crowd and can stand until the timeout where the expert's
-    three-action tree sees far enough to creep through; inf (default): never.  expert_turn:
-    degrees; a joint-action planner also decides as the expert wherever its path turns by more
-    than this between ``EXPERT_TURN_REACH`` m behind and ahead of the car: in the tight turns
-    (a right turn round a kerb) the joint search swerves past the walkers on the inside of the
-    turn, past the turn itself, where the expert brakes on its path (BENCHMARKS.md, Table II,
-    "Tight turns"); inf (default): never."""
+    expert_turn: degrees; a joint-action planner decides as the Decoupled expert does (pure
+    pursuit along the path, DESPOT over the three accelerations, on the same belief and budget)
+    wherever its path turns by more than this between ``EXPERT_TURN_REACH`` m behind and ahead
+    of the car: in a tight turn (a right turn round a kerb) the joint search swerves past the
+    walkers on the inside of the turn and past the turn itself, where the expert brakes on its
+    path (BENCHMARKS.md, Table II, "Tight turns"); inf (default): never."""
 
     search: DespotConfig = DRIVING_SEARCH
     rate_hz: float = 3.0
@@ -83,7 +78,6 @@ class POMDPPlannerConfig:
     shield: float = 0.0
     reverse: bool = False
     belief_smoothing: float = BeliefParams.smoothing
-    expert_after: float = math.inf
     expert_turn: float = math.inf
 
     def __post_init__(self):
@@ -91,7 +85,6 @@ class POMDPPlannerConfig:
         self.belief_params()
         for name in ("goal_follow", "shield"):
             check_distance(name, getattr(self, name))
-        check_distance("expert_after", self.expert_after, unit="s")
         check_distance("expert_turn", self.expert_turn, unit="deg")
         if not isinstance(self.reverse, bool):
             raise ValueError(f"reverse must be true or false, got {self.reverse!r}")
@@ -134,12 +127,10 @@ class POMDPPlanner(Planner):
         self.intended = IntendedPath(task.scenario, task.vehicle, task.goal, c.replan_offset, task.path, self.params.lookahead)
         self.manoeuvre: Manoeuvre | None = None
         self._manoeuvre_from = None  # the dead end a manoeuvre was last planned from
-        self.expert: tuple[CrowdDrivingPOMDP, Despot] | None = None  # for a joint planner's stands and tight turns
-        if self.joint and min(c.expert_after, c.expert_turn) < math.inf:
+        self.expert: tuple[CrowdDrivingPOMDP, Despot] | None = None  # for a joint planner's tight turns
+        if self.joint and c.expert_turn < math.inf:
             model = CrowdDrivingPOMDP(task.scenario, task.vehicle, False, self.params, self.rewards, self.porca)
             self.expert = model, Despot(model, replace(DRIVING_SEARCH, time=c.search.time, trials=c.search.trials))
-        self._stood_since: float | None = None  # s, when the car last came to a stand
-        self._expert_from: np.ndarray | None = None  # where the expert took over (x, y), while it drives
 
     def guidance(self, task: Task) -> Guidance | None:
         """What guides the search (none: plain DESPOT)."""
@@ -157,7 +148,8 @@ class POMDPPlanner(Planner):
         if backing_out is not None:
             self._stats = {"manoeuvre": True}
             return backing_out
-        expert = self._expert_decides(obs)
+        expert = self.expert is not None and math.degrees(
+            self.intended.turn_near(*EXPERT_TURN_REACH)) > self.config.expert_turn
         model, solver = self.expert if expert else (self.model, self.solver)
         row = np.array([car[0], car[1], car[2], car[3], idx], float)
         states, dirs = self.belief.sample(row, self.config.search.scenarios, self.params.n_peds, self.rng, obs.others)
@@ -176,29 +168,6 @@ class POMDPPlanner(Planner):
                 return Command(steer, accel)
             return Command(self._path_steer(car, path, idx), accel)
         return Command(self._path_steer(car, path, idx), acceleration(result.action, veh))
-
-    def _expert_decides(self, obs: Observation) -> bool:
-        """Whether the Decoupled expert takes this decision: in a tight turn (``expert_turn``),
-        or from the car's having stood ``expert_after`` s until it has driven
-        ``EXPERT_STRETCH`` m on."""
-        if self.expert is None:
-            return False
-        if math.degrees(self.intended.turn_near(*EXPERT_TURN_REACH)) > self.config.expert_turn:
-            return True
-        car = obs.car
-        if self._expert_from is not None:
-            if math.hypot(car[0] - self._expert_from[0], car[1] - self._expert_from[1]) < EXPERT_STRETCH:
-                return True
-            self._expert_from = None
-        if abs(car[3]) >= STOPPED:
-            self._stood_since = None
-            return False
-        if self._stood_since is None:
-            self._stood_since = obs.time
-        if obs.time - self._stood_since < self.config.expert_after:
-            return False
-        self._expert_from, self._stood_since = car[:2].copy(), None
-        return True
 
     def _update_path(self, obs: Observation) -> Command | None:
         """Follow the intended path to the car; with ``reverse``, where the car stands in a dead

@@ -117,7 +117,7 @@ class DriveResult:
     path_length: float
     reverse_m: float  # of path_length, backing out of dead ends (planners with reverse=true)
     manoeuvre_decisions: int  # decisions a manoeuvre out of a dead end took instead of a search
-    expert_decisions: int  # a joint planner's decisions the Decoupled expert took (expert_after)
+    expert_decisions: int  # a joint planner's decisions the Decoupled expert took (expert_turn)
     mean_peds_near: float
     start_arm: int
     goal_arm: int
