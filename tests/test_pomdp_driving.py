@@ -424,3 +424,11 @@ def test_a_joint_planner_hands_tight_turns_to_the_expert_with_expert_turn():
         assert planner.stats()["expert"] == (x >= -13.0)  # 10 m ahead covers 80 deg of the arc from -13.0
     with pytest.raises(ValueError, match="expert_turn must be an angle >= 0 deg"):
         make_planner("joint-pomdp", expert_turn="sharp")
+
+
+def test_a_drive_counts_the_experts_decisions_apart_from_the_joint_searches():
+    from letsdrive_plugin.sim.drive import DriveConfig, run_drive
+
+    config = DriveConfig(map="test-five-arm", seed=61, mirror="none", max_time=15.0)  # a sharp right turn
+    r = run_drive(config, make_planner("joint-pomdp", trials=3, expert_turn=80))
+    assert 0 < r.expert_decisions < r.decisions and r.trials_per_decision == 3.0

@@ -113,7 +113,7 @@ class DriveResult:
     decisions: int
     decision_ms_mean: float
     decision_ms_p95: float
-    trials_per_decision: float | None  # search planners: mean trials of their searches
+    trials_per_decision: float | None  # search planners: mean trials of their own searches (not the expert's)
     path_length: float
     reverse_m: float  # of path_length, backing out of dead ends (planners with reverse=true)
     manoeuvre_decisions: int  # decisions a manoeuvre out of a dead end took instead of a search
@@ -157,7 +157,7 @@ class DecisionStats:
         self.ms.append(ms)
         self.backing_out += int(backing_out)
         self.by_expert += int(by_expert)
-        self.trials.append(trials)
+        self.trials.append(None if by_expert else trials)  # the expert's 3-action trees are no joint search's
         brake = accel < 0 and speed > 1e-3
         self.decelerations += int(brake and not self.braking)
         self.braking = brake
