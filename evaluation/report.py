@@ -11,7 +11,8 @@ from collections import defaultdict
 from functools import lru_cache
 from pathlib import Path
 
-from sumo_scenarios import UserError, load_scenario, map_sets
+from sumo_scenarios import UserError, load_scenario, map_sets, turn_class
+from sumo_scenarios.scenario import TURN_DEG
 
 from .claims import LETS_DRIVE, claims_markdown
 from .metrics import summarize
@@ -34,9 +35,6 @@ def map_set_of(name: str) -> str:
     return "custom"
 
 
-TURN_CLASSES = 45.0  # deg: a drive whose goal arm leaves more than this right or left of its start is a turn
-
-
 @lru_cache(maxsize=None)
 def _arm_turns(map_name: str) -> dict[tuple[int, int], float] | None:
     try:
@@ -54,9 +52,7 @@ def turn_of(row: dict) -> str | None:
     if turn is None and "start_arm" in row:
         turns = _arm_turns(row["map"])
         turn = None if turns is None else turns.get((row["start_arm"], row["goal_arm"]))
-    if turn is None:
-        return None
-    return "right" if turn < -TURN_CLASSES else "left" if turn > TURN_CLASSES else "ahead"
+    return None if turn is None else turn_class(turn)
 
 
 def _where(row: dict, level: str) -> str | None:
@@ -95,7 +91,7 @@ def write_summary(rows: list[dict], out_dir: Path, columns: tuple[str, ...] = CO
             continue
         md += [f"## {title}", ""]
         if level == "turn":
-            md += [f"The goal arm more than {TURN_CLASSES:.0f}° right or left of the start arm's heading, or ahead.", ""]
+            md += [f"The goal arm more than {TURN_DEG:.0f}° right or left of the start arm's heading, or ahead.", ""]
         md += ["| " + " | ".join((column, "planner", "settings", "drives", *headers)) + " |",
                "|" + "---|" * (4 + len(headers))]
         for (where, planner, settings), group in groups.items():

@@ -5,10 +5,10 @@
 """
 from .catalog import get_map, map_sets, resolve_maps
 from .errors import LetsDriveError, MapSpecError, NetworkError, UserError
-from .scenario import Scenario, load_scenario
+from .scenario import TURNS, Scenario, load_scenario, turn_class
 from .spec import Arm, MapSpec
 
 __all__ = [
-    "Arm", "LetsDriveError", "MapSpec", "MapSpecError", "NetworkError", "Scenario", "UserError",
-    "get_map", "load_scenario", "map_sets", "resolve_maps",
+    "Arm", "LetsDriveError", "MapSpec", "MapSpecError", "NetworkError", "Scenario", "TURNS", "UserError",
+    "get_map", "load_scenario", "map_sets", "resolve_maps", "turn_class",
 ]

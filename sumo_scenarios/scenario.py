@@ -111,6 +111,15 @@ class Scenario:
         return float(self.clearance[r, c])
 
 
+TURNS = ("right", "ahead", "left")
+TURN_DEG = 45.0  # a drive whose goal arm leaves more than this right or left of its start turns
+
+
+def turn_class(turn_deg: float) -> str:
+    """"right", "ahead" or "left" for a turn of ``turn_deg`` degrees (negative: right)."""
+    return "right" if turn_deg < -TURN_DEG else "left" if turn_deg > TURN_DEG else "ahead"
+
+
 def world_to_cell(sc: Scenario, x: float, y: float) -> tuple[int, int]:
     n = sc.clearance.shape[0]
     c = int(np.clip((x + sc.half) / RASTER_RES, 0, n - 1))

@@ -30,6 +30,8 @@ def one_error_line(proc):
     (["collect", "--planner", "joint-pomdp", "--set", "reverse=true", "--out", "x"], "drop reverse=true"),
     (["drive", "--planner", "lets-drive", "--set", "reverse=maybe"], "reverse must be true or false"),
     (["drive", "--planner", "joint-pomdp", "--set", "belief_smoothing=2"], "belief_smoothing must be a probability"),
+    (["drive", "--planner", "lets-drive", "--set", "expert_turn=-5"], "expert_turn must be an angle"),
+    (["evaluate", "--turns", "sideways", "--out", "x"], "--turns takes"),
     (["bench", "env", "--steps", "0"], "steps"),
     (["maps", "render", "atlantis"], "unknown map"),
     (["bench", "porca", "--agents", "0"], "agents"),

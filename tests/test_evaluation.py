@@ -55,6 +55,31 @@ def test_the_summary_splits_each_map_set_by_the_drives_turn(tmp_path):
     assert turn_of(old[0]) is None and "## Per turn" not in write_summary(old, tmp_path)[0].read_text()
 
 
+def test_turns_keeps_the_first_drives_that_turn_so():
+    import argparse
+    import math
+
+    from letsdrive_plugin.runs.options import add_batch_arguments, batch_jobs
+    from letsdrive_plugin.sim.world import World
+    from sumo_scenarios import load_scenario
+
+    def jobs(*argv):
+        p = argparse.ArgumentParser()
+        add_batch_arguments(p)
+        return batch_jobs(p.parse_args(["--maps", "train", *argv]), ["nh-porca"], None)
+
+    right = jobs("--episodes", "6", "--turns", "right")
+    assert len(right) == 6
+    for job in right:  # the drive itself turns right
+        world = World(load_scenario(job.spec), job.seed, mirror="none")
+        assert math.degrees(world.turn) < -45.0
+        world.close()
+    every = jobs("--episodes", str(right[-1].seed + 1))
+    others = jobs("--episodes", "20", "--turns", "ahead,left")
+    assert {j.seed for j in right}.isdisjoint(j.seed for j in others)
+    assert {j.seed for j in right} | {j.seed for j in others if j.seed <= right[-1].seed} == {j.seed for j in every}
+
+
 def test_the_paper_claims_compare_planners_on_the_drives_they_share():
     """LeTS-Drive against the expert on four shared drives (and one only it ran): safer, 0.75 x
     the expert's time where both arrived, fewer brakes; a trial-budget row does not count."""

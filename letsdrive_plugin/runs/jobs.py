@@ -17,11 +17,13 @@ from dataclasses import dataclass
 
 from tqdm import tqdm
 
-from sumo_scenarios import MapSpec
+from sumo_scenarios import MapSpec, UserError
 
 from .. import package_version
 from .executors import Executor, LocalPoolExecutor, SerialExecutor
 from .records import EpisodeStore, episode_key
+
+KEEP_SEARCH = 20  # drives looked at per drive wanted before a kind of drive counts as absent
 
 
 @dataclass(frozen=True)
@@ -78,12 +80,22 @@ def _text(value) -> str:
 
 
 def make_jobs(maps: list[MapSpec], planners: list[str], episodes: int, base_seed: int = 0,
-              planner_configs: dict[str, dict] | None = None, **job) -> list[EpisodeJob]:
-    """``episodes`` drives per planner, cycling over ``maps``; ``planner_configs`` maps a
-    planner name to its configuration overrides (e.g. a trial budget)."""
+              planner_configs: dict[str, dict] | None = None,
+              keep: Callable[[MapSpec, int], bool] | None = None, **job) -> list[EpisodeJob]:
+    """``episodes`` drives per planner, drive i on ``maps[i % len(maps)]`` with seed
+    ``base_seed + i``; with ``keep(map, seed)``, the first ``episodes`` of those it keeps.
+    ``planner_configs`` maps a planner name to its configuration overrides (e.g. a trial
+    budget)."""
     configs = planner_configs or {}
+    drives, i = [], 0
+    while len(drives) < episodes:
+        if keep is None or keep(maps[i % len(maps)], base_seed + i):
+            drives.append(i)
+        i += 1
+        if keep is not None and i >= KEEP_SEARCH * episodes and len(drives) < episodes:
+            raise UserError(f"only {len(drives)} of the first {i} drives on these maps are of the kind asked for")
     return [EpisodeJob(maps[i % len(maps)], p, base_seed + i, planner_config=tuple(sorted(configs.get(p, {}).items())), **job)
-            for p in planners for i in range(episodes)]
+            for p in planners for i in drives]
 
 
 def run_jobs(jobs: list, worker: Callable[[EpisodeJob], dict], store: EpisodeStore, workers: int = 1,

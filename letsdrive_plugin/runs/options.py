@@ -3,8 +3,9 @@ the jobs they make."""
 from __future__ import annotations
 
 import argparse
+import math
 
-from sumo_scenarios import UserError, load_scenario, resolve_maps
+from sumo_scenarios import TURNS, UserError, load_scenario, resolve_maps, turn_class
 
 from ..driving.params import MOTION_MODELS
 from ..planners import (
@@ -16,6 +17,7 @@ from ..planners import (
     with_settings,
 )
 from ..sim.crowd import crowd_settings
+from ..sim.world import drive_arms
 from .jobs import EpisodeJob, make_jobs
 
 
@@ -46,6 +48,9 @@ def add_batch_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--value-depth", type=int, default=None, metavar="D",
                    help="lets-drive / lets-drive-value: the value net bounds new nodes at depth >= D only, rollouts "
                         "above (default 2; 0: every node, as the paper)")
+    p.add_argument("--turns", default=None, metavar="TURN,...",
+                   help="only drives that turn so (right, ahead, left: the goal arm more than 45 degrees right or "
+                        "left of the start's heading, or ahead); --episodes counts the drives kept (default: all)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     p.add_argument("--executor", default="local",
                    help="local (worker processes here), ray (a local Ray started on demand), or an existing "
@@ -157,5 +162,19 @@ def batch_jobs(args: argparse.Namespace, planners: list[str], output_dir: str | 
     maps = resolve_maps(args.maps)
     for spec in maps:
         load_scenario(spec)
-    return make_jobs(maps, planners, args.episodes, args.seed, configs, mirror=args.mirror, n_peds=args.peds,
-                     crowd=crowd, max_time=args.max_time, output_dir=output_dir)
+    return make_jobs(maps, planners, args.episodes, args.seed, configs, keep=turn_filter(args.turns),
+                     mirror=args.mirror, n_peds=args.peds, crowd=crowd, max_time=args.max_time, output_dir=output_dir)
+
+
+def turn_filter(turns: str | None):
+    """``--turns``: which drives to keep, as ``keep(map, seed)`` for :func:`make_jobs` (None: all)."""
+    if turns is None:
+        return None
+    wanted = {t.strip() for t in turns.split(",") if t.strip()}
+    if not wanted or wanted - set(TURNS):
+        raise UserError(f"--turns takes a comma-separated list of {', '.join(TURNS)}, got {turns!r}")
+
+    def keep(spec, seed: int) -> bool:
+        scenario = load_scenario(spec)
+        return turn_class(math.degrees(scenario.arm_turn(*drive_arms(scenario, seed)))) in wanted
+    return keep

@@ -109,6 +109,17 @@ def choose_start_goal(scenario: Scenario, rng: np.random.Generator) -> tuple[int
     return start, goal, np.array([x, y, yaw])
 
 
+def seed_streams(seed: int) -> list[np.random.SeedSequence]:
+    """A drive seed's three independent streams: the start and goal, the crowd, the planner."""
+    return np.random.SeedSequence(seed).spawn(3)
+
+
+def drive_arms(scenario: Scenario, seed: int) -> tuple[int, int]:
+    """The start and goal arms the drive with ``seed`` takes on ``scenario``, without driving it."""
+    start, goal, _ = choose_start_goal(scenario, np.random.default_rng(seed_streams(seed)[0]))
+    return start, goal
+
+
 class World:
     """One seeded drive's world.  ``seed`` fixes the start, the goal, the crowd and the seed
     handed to the planner (:meth:`task`); ``mirror`` is "sumo" (libsumo), "gui" (sumo-gui) or "none".  Times in
@@ -125,7 +136,7 @@ class World:
         self.scenario, self.vehicle, self.porca, self.sim_dt = scenario, vehicle, porca, sim_dt
         self.goal_tolerance, self.stop_on_collision = goal_tolerance, stop_on_collision
         self.max_steps = int(round(max_time / sim_dt))
-        seeds = np.random.SeedSequence(seed).spawn(3)
+        seeds = seed_streams(seed)
         self.start_arm, self.goal_arm, pose = choose_start_goal(scenario, np.random.default_rng(seeds[0]))
         self.planner_seed = int(seeds[2].generate_state(1)[0])
         self.car = CarState(*pose, v=0.0)
