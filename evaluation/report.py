@@ -11,8 +11,7 @@ from collections import defaultdict
 from functools import lru_cache
 from pathlib import Path
 
-from sumo_scenarios import UserError, load_scenario, map_sets, turn_class
-from sumo_scenarios.scenario import TURN_DEG
+from sumo_scenarios import TURN_DEG, UserError, load_scenario, map_sets, turn_class
 
 from .claims import LETS_DRIVE, claims_markdown
 from .metrics import summarize

@@ -5,10 +5,10 @@
 """
 from .catalog import get_map, map_sets, resolve_maps
 from .errors import LetsDriveError, MapSpecError, NetworkError, UserError
-from .scenario import TURNS, Scenario, load_scenario, turn_class
+from .scenario import TURN_DEG, TURNS, Scenario, load_scenario, turn_class
 from .spec import Arm, MapSpec
 
 __all__ = [
-    "Arm", "LetsDriveError", "MapSpec", "MapSpecError", "NetworkError", "Scenario", "TURNS", "UserError",
+    "Arm", "LetsDriveError", "MapSpec", "MapSpecError", "NetworkError", "Scenario", "TURN_DEG", "TURNS", "UserError",
     "get_map", "load_scenario", "map_sets", "resolve_maps", "turn_class",
 ]

@@ -92,8 +92,9 @@ def make_jobs(maps: list[MapSpec], planners: list[str], episodes: int, base_seed
         if keep is None or keep(maps[i % len(maps)], base_seed + i):
             drives.append(i)
         i += 1
-        if keep is not None and i >= KEEP_SEARCH * episodes and len(drives) < episodes:
-            raise UserError(f"only {len(drives)} of the first {i} drives on these maps are of the kind asked for")
+        if i >= KEEP_SEARCH * episodes and len(drives) < episodes:
+            raise UserError(f"only {len(drives)} of the first {i} drives on these maps are of the kind asked for; "
+                            "ask for fewer --episodes or other maps")
     return [EpisodeJob(maps[i % len(maps)], p, base_seed + i, planner_config=tuple(sorted(configs.get(p, {}).items())), **job)
             for p in planners for i in drives]
 
