@@ -112,7 +112,7 @@ class Scenario:
 
 
 TURNS = ("right", "ahead", "left")
-TURN_DEG = 45.0  # a drive whose goal arm leaves more than this right or left of its start turns
+TURN_DEG = 40.0  # a drive whose goal arm leaves more than this right or left of its start turns
 
 
 def turn_class(turn_deg: float) -> str:

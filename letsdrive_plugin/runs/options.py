@@ -49,7 +49,7 @@ def add_batch_arguments(p: argparse.ArgumentParser) -> None:
                    help="lets-drive / lets-drive-value: the value net bounds new nodes at depth >= D only, rollouts "
                         "above (default 2; 0: every node, as the paper)")
     p.add_argument("--turns", default=None, metavar="TURN,...",
-                   help="only drives that turn so (right, ahead, left: the goal arm more than 45 degrees right or "
+                   help="only drives that turn so (right, ahead, left: the goal arm more than 40 degrees right or "
                         "left of the start's heading, or ahead); --episodes counts the drives kept (default: all)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     p.add_argument("--executor", default="local",
