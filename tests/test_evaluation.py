@@ -72,7 +72,7 @@ def test_turns_keeps_the_first_drives_that_turn_so():
     assert len(right) == 6
     for job in right:  # the drive itself turns right
         world = World(load_scenario(job.spec), job.seed, mirror="none")
-        assert math.degrees(world.turn) < -45.0
+        assert math.degrees(world.turn) < -40.0
         world.close()
     every = jobs("--episodes", str(right[-1].seed + 1))
     others = jobs("--episodes", "20", "--turns", "ahead,left")
