@@ -413,15 +413,20 @@ def test_the_intended_path_measures_its_turn_near_the_car():
     assert turns[-11.0] == pytest.approx(90.0, abs=1.0)
 
 
-def test_a_joint_planner_hands_tight_turns_to_the_expert_with_expert_turn():
+@pytest.mark.parametrize("name, options, expert_from", [
+    ("joint-pomdp", {"expert_turn": 80}, -13.0),  # 10 m ahead covers 80 deg of the arc from x = -13
+    ("lets-drive", {}, -13.0),  # LeTS-Drive's default
+    ("lets-drive", {"expert_turn": math.inf}, math.inf),  # the search alone
+])
+def test_a_joint_planner_hands_tight_turns_to_the_expert_with_expert_turn(name, options, expert_from):
     reference = _right_turn_path()
     task = Task(SC, VEH, reference[-1, :2], SC.ego_goal_node(0), seed=0, path=reference)
     none = np.zeros((0, 2))
-    planner = make_planner("joint-pomdp", trials=3, expert_turn=80)
+    planner = make_planner(name, trials=3, **options)
     planner.reset(task)
     for t, x in enumerate(np.arange(-30.0, -10.9, 1.0)):
         planner.act(Observation(0.3 * t, np.array([x, -2.5, 0.0, 1.0]), none, none, task.goal))
-        assert planner.stats()["expert"] == (x >= -13.0)  # 10 m ahead covers 80 deg of the arc from -13.0
+        assert planner.stats()["expert"] == (x >= expert_from)
     with pytest.raises(ValueError, match="expert_turn must be an angle >= 0 deg"):
         make_planner("joint-pomdp", expert_turn="sharp")
 

@@ -26,6 +26,11 @@ and LeTS-Drive-Imitation, the policy net alone.
   node): the value net learned from collision-free drives cannot see a crash a step ahead,
   and on both map sets the search with rollouts near the root collides far less
   (BENCHMARKS.md, Tables I and II).
+  In a tight turn (the path turning by more than ``EXPERT_TURN`` = 80 degrees within 15 m of
+  the car: every right turn round a kerb on our maps, no left turn) the Decoupled expert
+  decides (``expert_turn``, :class:`~.pomdp.POMDPPlannerConfig`; ``expert_turn=inf`` for the
+  search alone): there the joint search swerved past the turn and stood boxed in at the
+  corner, and the expert arrives (BENCHMARKS.md, Table II, "Tight turns").
 - ``lets-drive-imitation``: at 3 Hz, the policy net's most likely steering bin (its centre
   angle) and acceleration, on the same Hybrid A* path input.
 
@@ -56,6 +61,7 @@ from .pomdp import JOINT_SEARCH, POMDPPlanner, POMDPPlannerConfig
 
 GUIDED_SEARCH = replace(JOINT_SEARCH, puct=2.0, puct_form="numerator", visit_bonus=0.5)
 VALUE_DEPTH = 2  # the shallowest depth whose new nodes take the value net's bound (module docstring)
+EXPERT_TURN = 80.0  # deg: the path's turn near the car beyond which the Decoupled expert decides (module docstring)
 
 
 class NetGuidance:
@@ -223,9 +229,10 @@ class LetsDriveImitation(Planner):
 
 
 def lets_drive(checkpoint: str | None = None, prior: bool = True, value: bool = True, value_depth: int = VALUE_DEPTH,
-               value_off_path: float = math.inf, value_min_speed: float = 0.0, **options) -> LetsDrive:
-    planner = LetsDrive(POMDPPlannerConfig.from_flat(GUIDED_SEARCH, **options), checkpoint, prior, value, value_depth,
-                        value_off_path, value_min_speed)
+               value_off_path: float = math.inf, value_min_speed: float = 0.0, expert_turn: float = EXPERT_TURN,
+               **options) -> LetsDrive:
+    config = POMDPPlannerConfig.from_flat(GUIDED_SEARCH, expert_turn=expert_turn, **options)
+    planner = LetsDrive(config, checkpoint, prior, value, value_depth, value_off_path, value_min_speed)
     planner.name = "lets-drive" if prior and value else ("lets-drive-prior" if prior else "lets-drive-value")
     return planner
 

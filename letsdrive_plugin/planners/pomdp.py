@@ -63,7 +63,8 @@ class POMDPPlannerConfig:
     wherever its path turns by more than this between ``EXPERT_TURN_REACH`` m behind and ahead
     of the car: in a tight turn (a right turn round a kerb) the joint search swerves past the
     walkers on the inside of the turn and past the turn itself, where the expert brakes on its
-    path (BENCHMARKS.md, Table II, "Tight turns"); inf (default): never."""
+    path (BENCHMARKS.md, Table II, "Tight turns"); inf (default): never; LeTS-Drive's default is
+    80 (:data:`~.lets_drive.EXPERT_TURN`)."""
 
     search: DespotConfig = DRIVING_SEARCH
     rate_hz: float = 3.0
