@@ -5,7 +5,14 @@ from __future__ import annotations
 import argparse
 import math
 
-from sumo_scenarios import TURNS, UserError, load_scenario, resolve_maps, turn_class
+from sumo_scenarios import (
+    TURN_DEG,
+    TURNS,
+    UserError,
+    load_scenario,
+    resolve_maps,
+    turn_class,
+)
 
 from ..driving.params import MOTION_MODELS
 from ..planners import (
@@ -49,8 +56,8 @@ def add_batch_arguments(p: argparse.ArgumentParser) -> None:
                    help="lets-drive / lets-drive-value: the value net bounds new nodes at depth >= D only, rollouts "
                         "above (default 2; 0: every node, as the paper)")
     p.add_argument("--turns", default=None, metavar="TURN,...",
-                   help="only drives that turn so (right, ahead, left: the goal arm more than 40 degrees right or "
-                        "left of the start's heading, or ahead); --episodes counts the drives kept (default: all)")
+                   help=f"only drives that turn so (right, ahead, left: the goal arm more than {TURN_DEG:.0f} degrees right "
+                        "or left of the start's heading, or ahead); --episodes counts the drives kept (default: all)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     p.add_argument("--executor", default="local",
                    help="local (worker processes here), ray (a local Ray started on demand), or an existing "
