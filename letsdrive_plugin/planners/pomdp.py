@@ -22,6 +22,7 @@ from ..driving.drive_distance import keeps_goal_in_reach
 from ..driving.intended_path import IntendedPath
 from ..driving.model import CrowdDrivingPOMDP
 from ..driving.params import ModelParams, check_distance
+from ..driving.safe_stop import stops_clear
 from ..driving.rewards import Rewards
 from ..physics.porca import PorcaParams
 from ..physics.pursuit import path_target, pursuit_steer
@@ -64,7 +65,9 @@ class POMDPPlannerConfig:
     of the car: in a tight turn (a right turn round a kerb) the joint search swerves past the
     walkers on the inside of the turn and past the turn itself, where the expert brakes on its
     path (BENCHMARKS.md, Table II, "Tight turns"); inf (default): never; LeTS-Drive's default is
-    80 (:data:`~.lets_drive.EXPERT_TURN`)."""
+    80 (:data:`~.lets_drive.EXPERT_TURN`).  safe_stop: the car brakes instead wherever the
+    command chosen would leave it unable to stop before it touches a pedestrian walking on as she
+    walks now (:mod:`~letsdrive_plugin.driving.safe_stop`; off: the paper's planners)."""
 
     search: DespotConfig = DRIVING_SEARCH
     rate_hz: float = 3.0
@@ -80,6 +83,7 @@ class POMDPPlannerConfig:
     reverse: bool = False
     belief_smoothing: float = BeliefParams.smoothing
     expert_turn: float = math.inf
+    safe_stop: bool = False
 
     def __post_init__(self):
         self.model_params()  # a bad name or value fails here, not mid-drive
@@ -87,8 +91,9 @@ class POMDPPlannerConfig:
         for name in ("goal_follow", "shield"):
             check_distance(name, getattr(self, name))
         check_distance("expert_turn", self.expert_turn, unit="deg")
-        if not isinstance(self.reverse, bool):
-            raise ValueError(f"reverse must be true or false, got {self.reverse!r}")
+        for name in ("reverse", "safe_stop"):
+            if not isinstance(getattr(self, name), bool):
+                raise ValueError(f"{name} must be true or false, got {getattr(self, name)!r}")
 
     def model_params(self, **overrides) -> ModelParams:
         """The crowd-driving model's settings this configuration names."""
@@ -162,13 +167,27 @@ class POMDPPlanner(Planner):
                        "mean_depth": s.mean_depth,
                        "root_lower": s.root_lower, "root_upper": s.root_upper, "search_s": s.time_total,
                        "model_s": s.time_model, "bounds_s": s.time_bounds, "tree_s": s.time_tree}
+        command = self._command(result.action, expert, car, path, idx)
+        self._stats["safe_stop"] = self.config.safe_stop and not stops_clear(
+            car, command.steer, command.accel, self.decision_period, self._agents(obs), self.porca.radius,
+            self.task.vehicle)
+        return Command(command.steer, -self.task.vehicle.max_accel) if self._stats["safe_stop"] else command
+
+    def _command(self, action: int, expert: bool, car: np.ndarray, path: np.ndarray, idx: int) -> Command:
+        """The search's ``action`` as the car's command."""
         veh = self.task.vehicle
         if self.joint and not expert:
-            steer, accel = joint_command(result.action, veh)
+            steer, accel = joint_command(action, veh)
             if np.hypot(car[0] - self.task.goal[0], car[1] - self.task.goal[1]) >= self.config.goal_follow:
                 return Command(steer, accel)
             return Command(self._path_steer(car, path, idx), accel)
-        return Command(self._path_steer(car, path, idx), acceleration(result.action, veh))
+        return Command(self._path_steer(car, path, idx), acceleration(action, veh))
+
+    @staticmethod
+    def _agents(obs: Observation) -> np.ndarray:
+        """(N + M, 4) x, y, vx, vy of the pedestrians and of the agents seen but not tracked."""
+        agents = np.hstack([obs.ped_pos, obs.ped_vel])
+        return agents if obs.others is None else np.vstack([agents, obs.others])
 
     def _update_path(self, obs: Observation) -> Command | None:
         """Follow the intended path to the car; with ``reverse``, where the car stands in a dead

@@ -118,6 +118,7 @@ class DriveResult:
     reverse_m: float  # of path_length, backing out of dead ends (planners with reverse=true)
     manoeuvre_decisions: int  # decisions a manoeuvre out of a dead end took instead of a search
     expert_decisions: int  # a joint planner's decisions the Decoupled expert took (expert_turn)
+    safe_stop_decisions: int  # decisions braked instead of the planner's command (safe_stop)
     mean_peds_near: float
     start_arm: int
     goal_arm: int
@@ -146,18 +147,21 @@ class DecisionStats:
         self.near: list[int] = []
         self.braking = False
         self.decelerations = 0
-        self.backing_out = self.by_expert = 0
+        self.backing_out = self.by_expert = self.safe_stops = 0
 
-    def add(self, ms: float, trials: int | None, accel: float, speed: float, peds_near: int,
-            backing_out: bool = False, by_expert: bool = False) -> None:
-        """One decision: its time (ms), its search's trials, the commanded acceleration (m/s^2)
-        at the car's speed (m/s), the pedestrians within ``NEAR_RADIUS``, and whether a
-        manoeuvre out of a dead end gave the command instead of a search, or the Decoupled
-        expert's search instead of a joint planner's."""
+    def add(self, ms: float, planned: dict, accel: float, speed: float, peds_near: int) -> None:
+        """One decision: its time (ms), the planner's :meth:`~letsdrive_plugin.planners.Planner.stats`
+        for it (its search's ``trials``; whether a manoeuvre out of a dead end gave the command
+        instead of a search, the Decoupled expert's search instead of a joint planner's, or the
+        car braked for a stop it could not otherwise make: ``manoeuvre``, ``expert``,
+        ``safe_stop``), the commanded acceleration (m/s^2) at the car's speed (m/s), and the
+        pedestrians within ``NEAR_RADIUS``."""
         self.ms.append(ms)
-        self.backing_out += int(backing_out)
+        by_expert = planned.get("expert", False)
+        self.backing_out += int(planned.get("manoeuvre", False))
         self.by_expert += int(by_expert)
-        self.trials.append(None if by_expert else trials)  # the expert's 3-action trees are no joint search's
+        self.safe_stops += int(planned.get("safe_stop", False))
+        self.trials.append(None if by_expert else planned.get("trials"))  # the expert's 3-action trees are no joint search's
         brake = accel < 0 and speed > 1e-3
         self.decelerations += int(brake and not self.braking)
         self.braking = brake
@@ -168,7 +172,7 @@ class DecisionStats:
         ms = np.asarray(self.ms[1:] or self.ms or [0.0])
         searched = [t for t in self.trials if t is not None]  # a manoeuvre's decisions search nothing
         return {"decelerations": self.decelerations, "decisions": len(ms), "manoeuvre_decisions": self.backing_out,
-                "expert_decisions": self.by_expert,
+                "expert_decisions": self.by_expert, "safe_stop_decisions": self.safe_stops,
                 "decision_ms_mean": float(ms.mean()),
                 "decision_ms_p95": float(np.percentile(ms, 95)),
                 "trials_per_decision": float(np.mean(searched)) if searched else None,
@@ -212,9 +216,8 @@ def _loop(config: DriveConfig, world: World, planner: Planner, on_step) -> Drive
             t0 = time.perf_counter()
             command = planner.act(obs)
             planned = planner.stats()
-            stats.add((time.perf_counter() - t0) * 1e3, planned.get("trials"), command.accel, car.v,
-                      peds_near(crowd.pos, car.as_array()), planned.get("manoeuvre", False),
-                      planned.get("expert", False))
+            stats.add((time.perf_counter() - t0) * 1e3, planned, command.accel, car.v,
+                      peds_near(crowd.pos, car.as_array()))
             if config.log_decisions:
                 log.append(Decision(obs, command.steer, command.accel, planner.intended_path()))
             believed = planner.believed_intentions() if config.record else None

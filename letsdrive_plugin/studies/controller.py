@@ -272,8 +272,8 @@ class LetsDriveController:
         if now + 1e-9 >= self.next_decision:
             t0 = time.perf_counter()
             self.command = self.planner.act(obs)
-            self.stats.add((time.perf_counter() - t0) * 1e3, self.planner.stats().get("trials"), self.command.accel,
-                           car.v, peds_near(self.ped_pos, car.as_array()))
+            self.stats.add((time.perf_counter() - t0) * 1e3, self.planner.stats(), self.command.accel, car.v,
+                           peds_near(self.ped_pos, car.as_array()))
             self.next_decision += self.planner.decision_period * max(1, math.ceil(self.dt / self.planner.decision_period - 1e-9))
         x0, y0 = car.x, car.y
         car.step(self.command.steer, self.command.accel, self.dt, veh, self.command.gear)

@@ -1,0 +1,57 @@
+"""A check on the command a planner is about to execute: can the car still stop before it
+touches anybody?
+
+The search's pedestrians are its belief's scenarios, walking to sampled goals; a walker who
+does what none of its 20 scenarios drew — steps towards the car, stops in front of it — meets
+a car that had no reason to brake.  The check asks a cruder, model-free question of the
+command alone: held for one decision and followed by a full brake, does the car's footprint,
+grown by ``margin``, stay clear of every pedestrian walking on as she walks now, for as long
+as the car moves?  A contact with a standing car is not a collision (the authors' rule, and
+the simulator's), so a car that stops in time is safe whatever the walkers do.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from ..physics.collision import box_gap_sq
+from ..physics.vehicle import VehicleParams, bicycle_step
+
+STEP = 0.1  # s, the simulator's step: contacts are looked for as often as it looks for them
+MARGIN = 0.1  # m around the footprint (the authors' RSS search margin at the sides and back)
+MOVING = 1e-3  # m/s; a slower car does not collide (:data:`letsdrive_plugin.sim.world.MIN_COLLISION_SPEED`)
+
+
+@njit(cache=True)
+def _stops_clear(car, steer, accel, hold_steps, agents, radius, front, rear, half_width, wheelbase, max_steer,
+                 max_speed, max_accel):
+    x, y, yaw, v = car[0], car[1], car[2], car[3]
+    r2 = radius * radius
+    k = 0
+    while k < hold_steps or v > MOVING:
+        a = accel if k < hold_steps else -max_accel
+        x, y, yaw, v = bicycle_step(x, y, yaw, v, steer, a, STEP, wheelbase, max_steer, max_speed)
+        k += 1
+        if v <= MOVING:
+            continue
+        c, s, t = math.cos(yaw), math.sin(yaw), k * STEP
+        for i in range(agents.shape[0]):
+            px, py = agents[i, 0] + agents[i, 2] * t, agents[i, 1] + agents[i, 3] * t
+            if box_gap_sq(px, py, x, y, c, s, front, rear, half_width) < r2:
+                return False
+    return True
+
+
+def stops_clear(car: np.ndarray, steer: float, accel: float, hold: float, agents: np.ndarray, radius: float,
+                vehicle: VehicleParams, margin: float = MARGIN) -> bool:
+    """Whether the car (x, y, yaw, v) under (``steer`` rad, ``accel`` m/s^2) for ``hold`` s,
+    then braking at ``vehicle.max_accel`` to a stop, keeps its footprint grown by ``margin`` m
+    more than ``radius`` m from each agent (N, 4: x, y, vx, vy in m and m/s) moving on at
+    her velocity, at every simulator step while the car moves."""
+    agents = np.ascontiguousarray(agents, np.float64).reshape(-1, 4)
+    return bool(_stops_clear(np.asarray(car, np.float64), float(steer), float(accel), max(1, round(hold / STEP)),
+                             agents, float(radius), vehicle.front + margin, vehicle.rear + margin,
+                             vehicle.half_width + margin, vehicle.wheelbase, vehicle.max_steer, vehicle.max_speed,
+                             vehicle.max_accel))

@@ -1,0 +1,70 @@
+"""The check that the car can still stop before it touches a pedestrian (``safe_stop``)."""
+import numpy as np
+import pytest
+
+from letsdrive_plugin.driving.safe_stop import stops_clear
+from letsdrive_plugin.physics.vehicle import VehicleParams
+from letsdrive_plugin.planners import Observation, Task, make_planner
+from sumo_scenarios import load_scenario
+
+VEH = VehicleParams()
+R = 0.25  # m, a pedestrian's radius
+
+
+def ahead(gap, vx=0.0, vy=0.0):
+    """One agent row: standing (or walking at vx, vy) ``gap`` m beyond the bumper of a car at
+    the origin heading +x."""
+    return np.array([[VEH.front + gap, 0.0, vx, vy]])
+
+
+@pytest.mark.parametrize("accel, gap, clear", [
+    # At 1.5 m/s: 0.3 s held (0.45 m) and 0.75-0.9 m of braking, plus radius and margin.
+    (0.0, 5.0, True), (0.0, 1.5, False), (-VEH.max_accel, 1.5, True), (VEH.max_accel, 1.5, False),
+    (-VEH.max_accel, 0.5, False),
+])
+def test_a_car_stops_clear_only_where_holding_the_command_then_braking_leaves_room(accel, gap, clear):
+    car = np.array([0.0, 0.0, 0.0, 1.5])
+    assert stops_clear(car, 0.0, accel, 0.3, ahead(gap), R, VEH) == clear
+
+
+def test_walkers_are_met_where_they_will_be_and_a_standing_car_touches_nobody():
+    car = np.array([0.0, 0.0, 0.0, 1.5])
+    assert not stops_clear(car, 0.0, 0.0, 0.3, ahead(3.0, vx=-1.5), R, VEH)  # walking towards the car
+    assert stops_clear(car, 0.0, 0.0, 0.3, ahead(1.5, vx=1.5), R, VEH)  # walking on ahead of it
+    crossing = np.array([[VEH.front + 1.0, -4.5, 0.0, 1.5]])  # from the right, at the car's side + margin in 2.1 s
+    assert stops_clear(car, 0.0, 0.0, 0.3, crossing, R, VEH)
+    assert not stops_clear(car, 0.0, 0.0, 0.3, crossing + [0, 1.7, 0, 0], R, VEH)  # there in 1 s
+    standing = np.array([0.0, 0.0, 0.0, 0.0])
+    assert stops_clear(standing, 0.0, 0.0, 0.3, ahead(0.0, vx=-1.0), R, VEH)
+    assert not stops_clear(standing, 0.0, VEH.max_accel, 0.3, ahead(0.3), R, VEH)  # setting off into her
+
+
+def test_the_side_of_a_turning_car_sweeps_into_a_walker_beside_it():
+    car = np.array([0.0, 0.0, 0.0, 1.5])
+    beside = np.array([[2.0, -(VEH.half_width + 0.45), 0.0, 0.0]])  # 0.2 m clear of the margin, on the right
+    assert stops_clear(car, 0.0, 0.0, 0.3, beside, R, VEH)
+    assert stops_clear(car, VEH.max_steer, 0.0, 0.3, beside, R, VEH)  # turning away from her
+    assert not stops_clear(car, -VEH.max_steer, 0.0, 0.3, beside, R, VEH)  # turning into her
+
+
+@pytest.mark.parametrize("name", ["decoupled-pomdp", "lets-drive"])
+def test_the_planner_brakes_for_a_walker_it_could_not_stop_for_and_is_unchanged_otherwise(name):
+    sc = load_scenario("cross-10")
+    x, y, yaw = sc.ego_starts[0]
+    task = Task(sc, VEH, sc.ego_goals[2].copy(), sc.ego_goal_node(2), seed=3)  # straight across
+    heading = np.array([np.cos(yaw), np.sin(yaw)])
+    car = np.array([x, y, yaw, 1.5])
+
+    def command(safe_stop, gap):
+        planner = make_planner(name, trials=5, safe_stop=safe_stop)
+        planner.reset(task)
+        at = np.array([x, y]) + heading * (VEH.front + gap)
+        c = planner.act(Observation(0.0, car, at[None], np.zeros((1, 2)), task.goal))
+        return c, planner.stats()["safe_stop"]
+
+    near, braked = command(True, 1.0)
+    assert braked and near.accel == -VEH.max_accel
+    far, braked = command(True, 8.0)
+    assert not braked and far == command(False, 8.0)[0]
+    with pytest.raises(ValueError, match="safe_stop must be true or false"):
+        make_planner(name, safe_stop="yes")
