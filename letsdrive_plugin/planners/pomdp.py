@@ -22,8 +22,8 @@ from ..driving.drive_distance import keeps_goal_in_reach
 from ..driving.intended_path import IntendedPath
 from ..driving.model import CrowdDrivingPOMDP
 from ..driving.params import ModelParams, check_distance
-from ..driving.safe_stop import stops_clear
 from ..driving.rewards import Rewards
+from ..driving.safe_stop import stops_clear
 from ..physics.porca import PorcaParams
 from ..physics.pursuit import path_target, pursuit_steer
 from .base import Command, Observation, Planner, Task
