@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from letsdrive_plugin.driving.safe_stop import stops_clear
+from letsdrive_plugin.driving.safe_stop import safe_acceleration, stops_clear
 from letsdrive_plugin.physics.vehicle import VehicleParams
 from letsdrive_plugin.planners import Observation, Task, make_planner
 from sumo_scenarios import load_scenario
@@ -47,6 +47,15 @@ def test_the_side_of_a_turning_car_sweeps_into_a_walker_beside_it():
     assert not stops_clear(car, -VEH.max_steer, 0.0, 0.3, beside, R, VEH)  # turning into her
 
 
+@pytest.mark.parametrize("gap, accel", [(2.0, VEH.max_accel), (1.2, 0.0), (0.9, -VEH.max_accel), (0.2, -VEH.max_accel)])
+def test_the_safe_acceleration_brakes_the_least_that_still_stops_clear(gap, accel):
+    # At 1 m/s a standing walker needs 1.46 m beyond the bumper to Accelerate, 1.03 m to
+    # Maintain, 0.73 m to Decelerate; nearer, braking is all that is left.
+    car = np.array([0.0, 0.0, 0.0, 1.0])
+    assert safe_acceleration(car, 0.0, VEH.max_accel, 0.3, ahead(gap), R, VEH) == accel
+    assert safe_acceleration(car, 0.0, 0.0, 0.3, ahead(2.0), R, VEH) == 0.0  # never stronger than asked
+
+
 @pytest.mark.parametrize("name", ["decoupled-pomdp", "lets-drive"])
 def test_the_planner_brakes_for_a_walker_it_could_not_stop_for_and_is_unchanged_otherwise(name):
     sc = load_scenario("cross-10")
@@ -55,16 +64,19 @@ def test_the_planner_brakes_for_a_walker_it_could_not_stop_for_and_is_unchanged_
     heading = np.array([np.cos(yaw), np.sin(yaw)])
     car = np.array([x, y, yaw, 1.5])
 
-    def command(safe_stop, gap):
+    def command(safe_stop, gap, speed):
         planner = make_planner(name, trials=5, safe_stop=safe_stop)
         planner.reset(task)
         at = np.array([x, y]) + heading * (VEH.front + gap)
-        c = planner.act(Observation(0.0, car, at[None], np.zeros((1, 2)), task.goal))
-        return c, planner.stats()["safe_stop"]
+        c = planner.act(Observation(0.0, car, at[None], -speed * heading[None], task.goal))
+        return c, planner.stats().get("safe_stop", False)
 
-    near, braked = command(True, 1.0)
-    assert braked and near.accel == -VEH.max_accel
-    far, braked = command(True, 8.0)
-    assert not braked and far == command(False, 8.0)[0]
+    # Walking at the car from 3 m ahead: the search, whose walkers walk to their goals and
+    # yield, does not brake; walking on so, she meets the car before it could stop.
+    plain, _ = command(False, 3.0, 1.5)
+    near, braked = command(True, 3.0, 1.5)
+    assert plain.accel > near.accel == -VEH.max_accel and near.steer == plain.steer and braked
+    far, braked = command(True, 8.0, 0.0)
+    assert not braked and far == command(False, 8.0, 0.0)[0]
     with pytest.raises(ValueError, match="safe_stop must be true or false"):
         make_planner(name, safe_stop="yes")

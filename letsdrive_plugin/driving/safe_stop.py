@@ -1,5 +1,5 @@
 """A check on the command a planner is about to execute: can the car still stop before it
-touches anybody?
+touches anybody?  If not, a gentler acceleration that can, or the brake.
 
 The search's pedestrians are its belief's scenarios, walking to sampled goals; a walker who
 does what none of its 20 scenarios drew — steps towards the car, stops in front of it — meets
@@ -55,3 +55,16 @@ def stops_clear(car: np.ndarray, steer: float, accel: float, hold: float, agents
                              agents, float(radius), vehicle.front + margin, vehicle.rear + margin,
                              vehicle.half_width + margin, vehicle.wheelbase, vehicle.max_steer, vehicle.max_speed,
                              vehicle.max_accel))
+
+
+def safe_acceleration(car: np.ndarray, steer: float, accel: float, hold: float, agents: np.ndarray, radius: float,
+                      vehicle: VehicleParams, margin: float = MARGIN) -> float:
+    """The acceleration (m/s^2) to execute with ``steer``: ``accel`` where the car stops clear
+    with it (:func:`stops_clear`, same arguments), otherwise the strongest of the actions'
+    Accelerate / Maintain / Decelerate below it that does, and Decelerate where none does —
+    braking the least that keeps the car able to stop."""
+    gentler = [a for a in (vehicle.max_accel, 0.0) if a < accel]
+    for a in [accel, *gentler]:
+        if stops_clear(car, steer, a, hold, agents, radius, vehicle, margin):
+            return a
+    return -vehicle.max_accel

@@ -23,7 +23,7 @@ from ..driving.intended_path import IntendedPath
 from ..driving.model import CrowdDrivingPOMDP
 from ..driving.params import ModelParams, check_distance
 from ..driving.rewards import Rewards
-from ..driving.safe_stop import stops_clear
+from ..driving.safe_stop import safe_acceleration
 from ..physics.porca import PorcaParams
 from ..physics.pursuit import path_target, pursuit_steer
 from .base import Command, Observation, Planner, Task
@@ -65,9 +65,10 @@ class POMDPPlannerConfig:
     of the car: in a tight turn (a right turn round a kerb) the joint search swerves past the
     walkers on the inside of the turn and past the turn itself, where the expert brakes on its
     path (BENCHMARKS.md, Table II, "Tight turns"); inf (default): never; LeTS-Drive's default is
-    80 (:data:`~.lets_drive.EXPERT_TURN`).  safe_stop: the car brakes instead wherever the
-    command chosen would leave it unable to stop before it touches a pedestrian walking on as she
-    walks now (:mod:`~letsdrive_plugin.driving.safe_stop`; off: the paper's planners)."""
+    80 (:data:`~.lets_drive.EXPERT_TURN`).  safe_stop: where the command chosen would leave the
+    car unable to stop before it touches a pedestrian walking on as she walks now, it takes the
+    strongest gentler acceleration that can, or brakes
+    (:mod:`~letsdrive_plugin.driving.safe_stop`; off: the paper's planners)."""
 
     search: DespotConfig = DRIVING_SEARCH
     rate_hz: float = 3.0
@@ -168,10 +169,12 @@ class POMDPPlanner(Planner):
                        "root_lower": s.root_lower, "root_upper": s.root_upper, "search_s": s.time_total,
                        "model_s": s.time_model, "bounds_s": s.time_bounds, "tree_s": s.time_tree}
         command = self._command(result.action, expert, car, path, idx)
-        self._stats["safe_stop"] = self.config.safe_stop and not stops_clear(
-            car, command.steer, command.accel, self.decision_period, self._agents(obs), self.porca.radius,
-            self.task.vehicle)
-        return Command(command.steer, -self.task.vehicle.max_accel) if self._stats["safe_stop"] else command
+        if not self.config.safe_stop:
+            return command
+        accel = safe_acceleration(car, command.steer, command.accel, self.decision_period, self._agents(obs),
+                                  self.porca.radius, self.task.vehicle)
+        self._stats["safe_stop"] = accel != command.accel
+        return Command(command.steer, accel)
 
     def _command(self, action: int, expert: bool, car: np.ndarray, path: np.ndarray, idx: int) -> Command:
         """The search's ``action`` as the car's command."""
