@@ -307,7 +307,7 @@ def test_a_shield_limits_the_final_choice_but_not_the_search(visit_bonus):
     assert free.action == OPEN_RIGHT
     no_right = np.array([a != OPEN_RIGHT for a in range(3)])
     shielded = Despot(Tiger(), config).search(parts, np.random.default_rng(0), no_right)
-    assert shielded.action == LISTEN and shielded.stats.trials == free.stats.trials and shielded.stats.disallowed
+    assert shielded.action == LISTEN and shielded.stats.trials == free.stats.trials
     assert shielded.root.lower == free.root.lower  # the same tree: the shield only picks from it
     nothing = Despot(Tiger(), config).search(parts, np.random.default_rng(0), np.zeros(3, bool))
-    assert nothing.action == free.action and not nothing.stats.disallowed and not free.stats.disallowed
+    assert nothing.action == free.action

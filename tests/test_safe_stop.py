@@ -9,7 +9,6 @@ from sumo_scenarios import load_scenario
 
 VEH = VehicleParams()
 R = 0.25  # m, a pedestrian's radius
-planner_period = 1 / 3  # s, the POMDP planners' decisions
 
 
 def ahead(gap, vx=0.0, vy=0.0):
@@ -58,7 +57,7 @@ def test_the_safe_acceleration_brakes_the_least_that_still_stops_clear(gap, acce
 
 
 @pytest.mark.parametrize("name", ["decoupled-pomdp", "lets-drive"])
-def test_the_planner_takes_an_action_that_stops_clear_of_a_walker_and_is_unchanged_otherwise(name):
+def test_the_planner_brakes_for_a_walker_it_could_not_stop_for_and_is_unchanged_otherwise(name):
     sc = load_scenario("cross-10")
     x, y, yaw = sc.ego_starts[0]
     task = Task(sc, VEH, sc.ego_goals[2].copy(), sc.ego_goal_node(2), seed=3)  # straight across
@@ -68,19 +67,16 @@ def test_the_planner_takes_an_action_that_stops_clear_of_a_walker_and_is_unchang
     def command(safe_stop, gap, speed):
         planner = make_planner(name, trials=5, safe_stop=safe_stop)
         planner.reset(task)
-        walker = np.hstack([[x, y] + heading * (VEH.front + gap), -speed * heading])
-        c = planner.act(Observation(0.0, car, walker[None, :2], walker[None, 2:], task.goal))
-        return c, planner.stats().get("safe_stop", False), walker
+        at = np.array([x, y]) + heading * (VEH.front + gap)
+        c = planner.act(Observation(0.0, car, at[None], -speed * heading[None], task.goal))
+        return c, planner.stats().get("safe_stop", False)
 
     # Walking at the car from 3 m ahead: the search, whose walkers walk to their goals and
-    # yield, does not brake; walking on so, she meets the car before it could stop.  Another
-    # of the searched actions, or the brake, is taken instead.
-    plain, _, walker = command(False, 3.0, 1.5)
-    near, braked, _ = command(True, 3.0, 1.5)
-    assert not stops_clear(car, plain.steer, plain.accel, planner_period, walker[None], R, VEH)
-    assert braked and (stops_clear(car, near.steer, near.accel, planner_period, walker[None], R, VEH)
-                       or near.accel == -VEH.max_accel)
-    far, braked, _ = command(True, 8.0, 0.0)
+    # yield, does not brake; walking on so, she meets the car before it could stop.
+    plain, _ = command(False, 3.0, 1.5)
+    near, braked = command(True, 3.0, 1.5)
+    assert plain.accel > near.accel == -VEH.max_accel and near.steer == plain.steer and braked
+    far, braked = command(True, 8.0, 0.0)
     assert not braked and far == command(False, 8.0, 0.0)[0]
     with pytest.raises(ValueError, match="safe_stop must be true or false"):
         make_planner(name, safe_stop="yes")

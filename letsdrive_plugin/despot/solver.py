@@ -111,7 +111,6 @@ class SearchStats:
     nodes: int = 0
     overruled: int = 0  # new nodes whose learned value exceeded their upper bound (rollouts instead)
     unvalued: int = 0  # new nodes the guidance gave no value (NaN: rollouts instead)
-    disallowed: bool = False  # the final choice without ``allowed`` was not allowed: another was taken
     max_depth: int = 0
     mean_depth: float = 0.0
     root_lower: float = 0.0
@@ -318,24 +317,6 @@ class Despot:
             resume = True
 
     # ---- the search -----------------------------------------------------------------------
-    def _final_action(self, root: BeliefNode, allowed: np.ndarray | None = None) -> int:
-        """The action to execute: the best lower bound among the root's bounded actions (plus
-        the visit tie-break ``visit_bonus``), its default move where none beats that; only
-        ``allowed`` ones where any bounded action is."""
-        action, children = root.default_action, root.children
-        if allowed is not None and any(allowed[q.action] for q in children):
-            children = [q for q in children if allowed[q.action]]
-            if not allowed[action]:
-                action = max(children, key=lambda q: q.lower).action
-        if children and self.config.visit_bonus > 0:
-            visits = max(root.visits, 1)
-            return max(children, key=lambda q: q.lower + self.config.visit_bonus * np.sqrt(q.visits / visits)).action
-        if children:
-            best = max(children, key=lambda q: q.lower)
-            if best.lower >= root.default_value:
-                return best.action
-        return action
-
     def search(self, particles: np.ndarray, rng: np.random.Generator,
                allowed: np.ndarray | None = None) -> SearchResult:
         """Plan from a belief given as K equally weighted particles (K, D) (draw them with the
@@ -372,11 +353,19 @@ class Despot:
             depths.append(self._trial())
         update_belief(tree.bf, tree.bi, tree.qf, 0, n_actions)
         root = BeliefNode(tree, 0)
-        action = self._final_action(root)
+        action, children = root.default_action, root.children
+        if allowed is not None and any(allowed[q.action] for q in children):
+            children = [q for q in children if allowed[q.action]]
+            if not allowed[action]:
+                action = max(children, key=lambda q: q.lower).action
+        if children and cfg.visit_bonus > 0:
+            visits = max(root.visits, 1)
+            action = max(children, key=lambda q: q.lower + cfg.visit_bonus * np.sqrt(q.visits / visits)).action
+        elif children:
+            best = max(children, key=lambda q: q.lower)
+            if best.lower >= root.default_value:
+                action = best.action
         s = self.stats
-        if allowed is not None:
-            masked = self._final_action(root, allowed)
-            s.disallowed, action = masked != action, masked
         s.trials = len(depths)
         s.max_depth = max(depths, default=0)
         s.mean_depth = float(np.mean(depths)) if depths else 0.0

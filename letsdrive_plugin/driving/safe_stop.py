@@ -1,5 +1,5 @@
 """A check on the command a planner is about to execute: can the car still stop before it
-touches anybody?
+touches anybody?  If not, a gentler acceleration that can, or the brake.
 
 The search's pedestrians are its belief's scenarios, walking to sampled goals; a walker who
 does what none of its 20 scenarios drew — steps towards the car, stops in front of it — meets
@@ -7,10 +7,7 @@ a car that had no reason to brake.  The check asks a cruder, model-free question
 command alone: held for one decision and followed by a full brake, does the car's footprint,
 grown by ``margin``, stay clear of every pedestrian walking on as she walks now, for as long
 as the car moves?  A contact with a standing car is not a collision (the authors' rule, and
-the simulator's), so a car that stops in time is safe whatever the walkers do.  A planner
-with ``safe_stop`` takes the best of its searched actions that pass the check, and where none
-does, its own steering with the strongest acceleration (no stronger than its own) that
-passes, or the brake (:func:`safe_acceleration`).
+the simulator's), so a car that stops in time is safe whatever the walkers do.
 """
 from __future__ import annotations
 

@@ -23,7 +23,7 @@ from ..driving.intended_path import IntendedPath
 from ..driving.model import CrowdDrivingPOMDP
 from ..driving.params import ModelParams, check_distance
 from ..driving.rewards import Rewards
-from ..driving.safe_stop import safe_acceleration, stops_clear
+from ..driving.safe_stop import safe_acceleration
 from ..physics.porca import PorcaParams
 from ..physics.pursuit import path_target, pursuit_steer
 from .base import Command, Observation, Planner, Task
@@ -65,11 +65,10 @@ class POMDPPlannerConfig:
     of the car: in a tight turn (a right turn round a kerb) the joint search swerves past the
     walkers on the inside of the turn and past the turn itself, where the expert brakes on its
     path (BENCHMARKS.md, Table II, "Tight turns"); inf (default): never; LeTS-Drive's default is
-    80 (:data:`~.lets_drive.EXPERT_TURN`).  safe_stop: the final action is the best of those
-    after which the car can still stop before it touches a pedestrian walking on as she walks
-    now, and where the search bounded none of them, the chosen steering with the strongest
-    acceleration that can, or the brake (:mod:`~letsdrive_plugin.driving.safe_stop`; off: the
-    paper's planners)."""
+    80 (:data:`~.lets_drive.EXPERT_TURN`).  safe_stop: where the command chosen would leave the
+    car unable to stop before it touches a pedestrian walking on as she walks now, it takes the
+    strongest gentler acceleration that can, or brakes
+    (:mod:`~letsdrive_plugin.driving.safe_stop`; off: the paper's planners)."""
 
     search: DespotConfig = DRIVING_SEARCH
     rate_hz: float = 3.0
@@ -162,20 +161,19 @@ class POMDPPlanner(Planner):
         row = np.array([car[0], car[1], car[2], car[3], idx], float)
         states, dirs = self.belief.sample(row, self.config.search.scenarios, self.params.n_peds, self.rng, obs.others)
         model.set_context(path, self.task.goal, dirs, self.task.goal_heading)
-        commands = [self._command(a, expert, car, path, idx) for a in range(model.n_actions)]
-        result = solver.search(states, self.rng, self._allowed(obs, commands, expert))
+        result = solver.search(states, self.rng, None if expert else self._shield(car))
         s = result.stats
         self._stats = {"trials": s.trials, "nodes": s.nodes, "overruled": s.overruled, "expert": expert,
                        "unvalued": s.unvalued, "max_depth": s.max_depth,
                        "mean_depth": s.mean_depth,
                        "root_lower": s.root_lower, "root_upper": s.root_upper, "search_s": s.time_total,
                        "model_s": s.time_model, "bounds_s": s.time_bounds, "tree_s": s.time_tree}
-        command = commands[result.action]
+        command = self._command(result.action, expert, car, path, idx)
         if not self.config.safe_stop:
             return command
         accel = safe_acceleration(car, command.steer, command.accel, self.decision_period, self._agents(obs),
                                   self.porca.radius, self.task.vehicle)
-        self._stats["safe_stop"] = s.disallowed or accel != command.accel
+        self._stats["safe_stop"] = accel != command.accel
         return Command(command.steer, accel)
 
     def _command(self, action: int, expert: bool, car: np.ndarray, path: np.ndarray, idx: int) -> Command:
@@ -217,22 +215,14 @@ class POMDPPlanner(Planner):
             self.intended.update(car)
         return command
 
-    def _allowed(self, obs: Observation, commands: list[Command], expert: bool) -> np.ndarray | None:
-        """(A,) the actions the search's final choice may take, or None (any): with a joint
-        planner's ``shield``, those that keep the goal within reach; with ``safe_stop``, those
-        after which the car can still stop clear of the walkers."""
-        allowed = np.ones(len(commands), bool)
-        car, veh = obs.car, self.task.vehicle
-        if self.joint and not expert and self.config.shield > 0:
-            m = self.model
-            field = m.drive_field(m.goal, m.ctx.goal_heading)
-            allowed &= keeps_goal_in_reach(field, car, np.array([(c.steer, c.accel) for c in commands]),
-                                           self.decision_period, veh, self.config.shield)
-        if self.config.safe_stop:
-            agents = self._agents(obs)
-            allowed &= [stops_clear(car, c.steer, c.accel, self.decision_period, agents, self.porca.radius, veh)
-                        for c in commands]
-        return None if allowed.all() else allowed
+    def _shield(self, car: np.ndarray) -> np.ndarray | None:
+        """(A,) the actions that keep the goal within reach (``config.shield``), or None."""
+        if not (self.joint and self.config.shield > 0):
+            return None
+        m, veh = self.model, self.task.vehicle
+        field = m.drive_field(m.goal, m.ctx.goal_heading)
+        commands = np.array([joint_command(a, veh) for a in range(m.n_actions)])
+        return keeps_goal_in_reach(field, car, commands, self.decision_period, veh, self.config.shield)
 
     def _path_steer(self, car: np.ndarray, path: np.ndarray, idx: int) -> float:
         """Pure pursuit along the intended path (the expert's steering)."""

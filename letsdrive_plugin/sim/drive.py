@@ -118,7 +118,7 @@ class DriveResult:
     reverse_m: float  # of path_length, backing out of dead ends (planners with reverse=true)
     manoeuvre_decisions: int  # decisions a manoeuvre out of a dead end took instead of a search
     expert_decisions: int  # a joint planner's decisions the Decoupled expert took (expert_turn)
-    safe_stop_decisions: int  # decisions whose command safe_stop changed (with shield on, its changes too)
+    safe_stop_decisions: int  # decisions whose acceleration safe_stop lowered
     mean_peds_near: float
     start_arm: int
     goal_arm: int
@@ -153,8 +153,9 @@ class DecisionStats:
         """One decision: its time (ms), the planner's :meth:`~letsdrive_plugin.planners.Planner.stats`
         for it (its search's ``trials``; whether a manoeuvre out of a dead end gave the command
         instead of a search, the Decoupled expert's search instead of a joint planner's, or
-        ``safe_stop`` changed the command: ``manoeuvre``, ``expert``, ``safe_stop``), the commanded acceleration (m/s^2) at the car's speed (m/s), and the
-        pedestrians within ``NEAR_RADIUS``."""
+        ``safe_stop`` lowered the acceleration: ``manoeuvre``, ``expert``, ``safe_stop``), the
+        commanded acceleration (m/s^2) at the car's speed (m/s), and the pedestrians within
+        ``NEAR_RADIUS``."""
         self.ms.append(ms)
         by_expert = planned.get("expert", False)
         self.backing_out += int(planned.get("manoeuvre", False))
