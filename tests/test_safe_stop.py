@@ -80,3 +80,9 @@ def test_the_planner_brakes_for_a_walker_it_could_not_stop_for_and_is_unchanged_
     assert not braked and far == command(False, 8.0, 0.0)[0]
     with pytest.raises(ValueError, match="safe_stop must be true or false"):
         make_planner(name, safe_stop="yes")
+
+
+def test_lets_drive_checks_its_commands_by_default_and_the_papers_planners_do_not():
+    assert make_planner("lets-drive").config.safe_stop and make_planner("lets-drive-prior").config.safe_stop
+    assert not make_planner("lets-drive", safe_stop=False).config.safe_stop
+    assert not (make_planner("joint-pomdp").config.safe_stop or make_planner("decoupled-pomdp").config.safe_stop)

@@ -31,6 +31,11 @@ and LeTS-Drive-Imitation, the policy net alone.
   decides (``expert_turn``, :class:`~.pomdp.POMDPPlannerConfig`; ``expert_turn=inf`` for the
   search alone): there the joint search swerved past the turn and stood boxed in at the
   corner, and the expert arrives (BENCHMARKS.md, Table II, "Tight turns").
+  Its command then passes the check of :mod:`~letsdrive_plugin.driving.safe_stop`
+  (``safe_stop``, :class:`~.pomdp.POMDPPlannerConfig`; ``safe_stop=false`` for the paper's
+  planner): where it would leave the car unable to stop before a walker walking on as she walks
+  now, the car accelerates less or brakes.  A tenth of LeTS-Drive's collision drives remain, at
+  1.1x its time (BENCHMARKS.md, "Walkers the scenarios miss").
 - ``lets-drive-imitation``: at 3 Hz, the policy net's most likely steering bin (its centre
   angle) and acceleration, on the same Hybrid A* path input.
 
@@ -230,8 +235,8 @@ class LetsDriveImitation(Planner):
 
 def lets_drive(checkpoint: str | None = None, prior: bool = True, value: bool = True, value_depth: int = VALUE_DEPTH,
                value_off_path: float = math.inf, value_min_speed: float = 0.0, expert_turn: float = EXPERT_TURN,
-               **options) -> LetsDrive:
-    config = POMDPPlannerConfig.from_flat(GUIDED_SEARCH, expert_turn=expert_turn, **options)
+               safe_stop: bool = True, **options) -> LetsDrive:
+    config = POMDPPlannerConfig.from_flat(GUIDED_SEARCH, expert_turn=expert_turn, safe_stop=safe_stop, **options)
     planner = LetsDrive(config, checkpoint, prior, value, value_depth, value_off_path, value_min_speed)
     planner.name = "lets-drive" if prior and value else ("lets-drive-prior" if prior else "lets-drive-value")
     return planner

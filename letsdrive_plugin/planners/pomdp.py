@@ -68,7 +68,8 @@ class POMDPPlannerConfig:
     80 (:data:`~.lets_drive.EXPERT_TURN`).  safe_stop: where the command chosen would leave the
     car unable to stop before it touches a pedestrian walking on as she walks now, it takes the
     strongest gentler acceleration that can, or brakes
-    (:mod:`~letsdrive_plugin.driving.safe_stop`; off: the paper's planners)."""
+    (:mod:`~letsdrive_plugin.driving.safe_stop`); off (the paper's planners) by default,
+    LeTS-Drive's default is on."""
 
     search: DespotConfig = DRIVING_SEARCH
     rate_hz: float = 3.0
