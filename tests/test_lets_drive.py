@@ -106,7 +106,8 @@ def test_value_only_drives_train_the_value_head_alone(tmp_path):
         other, _ = _losses(net, x, speed, torch.where(imitate, steer, 13 - steer), torch.where(imitate, accel, 2 - accel),
                            value, imitate, torch, w)
         moved, _ = _losses(net, x, speed, steer, accel, value + imitate.logical_not().float(), imitate, torch, w)
-        assert float(base) == pytest.approx(float(other)) and float(moved) > float(base)
+        base, other, moved = (float(loss.detach()) for loss in (base, other, moved))
+        assert base == pytest.approx(other) and moved > base
     result = train(DATA, tmp_path, "tiny", epochs=1, progress=False, value_data=[DATA])
     assert result["dataset"]["imitation_samples"] * 2 == result["dataset"]["samples"]
     assert result["dataset"]["value_only"] == [DATA]
