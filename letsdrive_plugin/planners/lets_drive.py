@@ -34,8 +34,8 @@ and LeTS-Drive-Imitation, the policy net alone.
   Its command then passes the check of :mod:`~letsdrive_plugin.driving.safe_stop`
   (``safe_stop``, :class:`~.pomdp.POMDPPlannerConfig`; ``safe_stop=false`` for the paper's
   planner): where it would leave the car unable to stop before a walker walking on as she walks
-  now, the car accelerates less or brakes.  A tenth of LeTS-Drive's collision drives remain, at
-  1.1x its time (BENCHMARKS.md, "Walkers the scenarios miss").
+  now, the car accelerates less or brakes.  Of 17 collision drives in 437, 3 remain, at 1.12x
+  the time (BENCHMARKS.md, "Walkers the scenarios miss").
 - ``lets-drive-imitation``: at 3 Hz, the policy net's most likely steering bin (its centre
   angle) and acceleration, on the same Hybrid A* path input.
 
