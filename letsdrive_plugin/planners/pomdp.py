@@ -172,7 +172,7 @@ class POMDPPlanner(Planner):
         command = self._command(result.action, expert, car, path, idx)
         if not self.config.safe_stop:
             return command
-        accel = safe_acceleration(car, command.steer, command.accel, self.decision_period, self._agents(obs),
+        accel = safe_acceleration(car, command.steer, command.accel, self.decision_period, obs.agents(),
                                   self.porca.radius, self.task.vehicle)
         self._stats["safe_stop"] = accel != command.accel
         return Command(command.steer, accel)
@@ -186,12 +186,6 @@ class POMDPPlanner(Planner):
                 return Command(steer, accel)
             return Command(self._path_steer(car, path, idx), accel)
         return Command(self._path_steer(car, path, idx), acceleration(action, veh))
-
-    @staticmethod
-    def _agents(obs: Observation) -> np.ndarray:
-        """(N + M, 4) x, y, vx, vy of the pedestrians and of the agents seen but not tracked."""
-        agents = np.hstack([obs.ped_pos, obs.ped_vel])
-        return agents if obs.others is None else np.vstack([agents, obs.others])
 
     def _update_path(self, obs: Observation) -> Command | None:
         """Follow the intended path to the car; with ``reverse``, where the car stands in a dead
@@ -209,8 +203,7 @@ class POMDPPlanner(Planner):
                                             self.porca.radius)
             if self.manoeuvre is None:
                 return None
-        agents = obs.ped_pos if obs.others is None else np.concatenate([obs.ped_pos, obs.others[:, :2]])
-        command = self.manoeuvre.command(car, agents, self.decision_period)
+        command = self.manoeuvre.command(car, obs.agents()[:, :2], self.decision_period)
         if command is None:  # out: on from the manoeuvre's end
             self.manoeuvre = None
             self.intended.update(car)
