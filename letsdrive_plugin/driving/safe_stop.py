@@ -16,12 +16,11 @@ import math
 import numpy as np
 from numba import njit
 
-from ..physics.collision import box_gap_sq
+from ..physics.collision import MIN_COLLISION_SPEED, box_gap_sq
 from ..physics.vehicle import VehicleParams, bicycle_step
 
 STEP = 0.1  # s, the simulator's step: contacts are looked for as often as it looks for them
 MARGIN = 0.1  # m around the footprint (the authors' RSS search margin at the sides and back)
-MOVING = 1e-3  # m/s; a slower car does not collide (:data:`letsdrive_plugin.sim.world.MIN_COLLISION_SPEED`)
 
 
 @njit(cache=True)
@@ -30,11 +29,11 @@ def _stops_clear(car, steer, accel, hold_steps, agents, radius, front, rear, hal
     x, y, yaw, v = car[0], car[1], car[2], car[3]
     r2 = radius * radius
     k = 0
-    while k < hold_steps or v > MOVING:
+    while k < hold_steps or v > MIN_COLLISION_SPEED:
         a = accel if k < hold_steps else -max_accel
         x, y, yaw, v = bicycle_step(x, y, yaw, v, steer, a, STEP, wheelbase, max_steer, max_speed)
         k += 1
-        if v <= MOVING:
+        if v <= MIN_COLLISION_SPEED:
             continue
         c, s, t = math.cos(yaw), math.sin(yaw), k * STEP
         for i in range(agents.shape[0]):

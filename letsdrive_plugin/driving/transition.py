@@ -20,7 +20,12 @@ from numba import njit
 
 from sumo_scenarios.geometry import ClearanceGrid, Obstacles
 
-from ..physics.collision import box_gap_sq, footprint_clearance, hits_building
+from ..physics.collision import (
+    MIN_COLLISION_SPEED,
+    box_gap_sq,
+    footprint_clearance,
+    hits_building,
+)
 from ..physics.porca import (
     crowd_constraints,
     crowd_step,
@@ -300,10 +305,10 @@ def _outcome(row, idx, acc_id, gap_before, car_before, ctx):
         crash = True  # off the map: the drive fails there, as in the authors' TRO model
     elif was_near:
         clear = footprint_clearance(x, y, yaw, prm[K_BODY_FRONT], prm[K_BODY_REAR], prm[K_BODY_HW], ctx.grid)
-        crash = v > 1e-3 and (clear <= 0.0 or (clear < clear_before and clear < prm[K_WALL_CREEP]))
+        crash = v > MIN_COLLISION_SPEED and (clear <= 0.0 or (clear < clear_before and clear < prm[K_WALL_CREEP]))
     else:
         crash = hits_building(x, y, yaw, prm[K_WALL_FRONT], prm[K_REAR], prm[K_HW], ctx.grid)
-    if not crash and v > 1e-3:
+    if not crash and v > MIN_COLLISION_SPEED:
         r2, closing = prm[K_PED_R] * prm[K_PED_R], prm[K_PED_CLOSING] > 0.0
         c0, s0 = (math.cos(car_before[2]), math.sin(car_before[2])) if closing else (1.0, 0.0)
         for j in range(n_peds):

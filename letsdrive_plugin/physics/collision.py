@@ -14,6 +14,9 @@ from numba import njit
 from sumo_scenarios.visibility import clearance_lookup
 
 OUTLINE_STEP = 0.5  # m between tested outline points (the authors' OBS_LINE_STEP)
+# m/s; a slower car collides with nobody: a pedestrian walking into a standing car is not
+# counted (the authors' rule), in the simulator, the search's model and the safety check alike.
+MIN_COLLISION_SPEED = 1e-3
 
 
 @njit(cache=True)

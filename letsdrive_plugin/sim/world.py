@@ -23,7 +23,13 @@ import numpy as np
 from sumo_scenarios import Scenario, UserError
 
 from ..driving.goal import goal_reached
-from ..physics.collision import car_discs, hits_building, pedestrians_hit, touched_side
+from ..physics.collision import (
+    MIN_COLLISION_SPEED,
+    car_discs,
+    hits_building,
+    pedestrians_hit,
+    touched_side,
+)
 from ..physics.porca import PorcaParams
 from ..physics.vehicle import CarState, VehicleParams, wrap_angle
 from ..planners import Command, Observation, Task
@@ -31,7 +37,6 @@ from .crowd import Crowd, CrowdConfig
 
 MIRRORS = ("sumo", "gui", "none")  # libsumo, sumo-gui (watch it live), no SUMO
 RUNNING = "running"
-MIN_COLLISION_SPEED = 1e-3  # m/s; a pedestrian walking into a standing car is not counted (authors' rule)
 
 
 @dataclass(frozen=True)

@@ -34,7 +34,7 @@ from shapely.geometry import Polygon
 from sumo_scenarios import Scenario, UserError
 from sumo_scenarios.window import crossings_per_junction, read_net, scenario_from_net
 
-from ..physics.collision import hits_building, pedestrians_hit
+from ..physics.collision import MIN_COLLISION_SPEED, hits_building, pedestrians_hit
 from ..physics.vehicle import CarState, VehicleParams
 from ..planners import Observation, Planner, Task, make_planner
 from ..sim.drive import DecisionStats, peds_near
@@ -302,7 +302,7 @@ class LetsDriveController:
 
     def _count_contacts(self, vehicles: list) -> None:
         car, veh = self.car, self.vehicle
-        hit_ped = abs(car.v) > 1e-3 and len(self.ped_pos) > 0 and len(
+        hit_ped = abs(car.v) > MIN_COLLISION_SPEED and len(self.ped_pos) > 0 and len(
             pedestrians_hit(car.x, car.y, car.yaw, veh.front, veh.rear, veh.half_width, self.ped_pos, PERSON_RADIUS)) > 0
         c, s = math.cos(car.yaw), math.sin(car.yaw)
 
