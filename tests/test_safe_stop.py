@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from letsdrive_plugin.driving.safe_stop import safe_acceleration, stops_clear
+from letsdrive_plugin.driving.safe_stop import safe_acceleration, stops_clear, yielding
 from letsdrive_plugin.physics.vehicle import VehicleParams
 from letsdrive_plugin.planners import Observation, Task, make_planner
 from sumo_scenarios import load_scenario
@@ -64,22 +64,42 @@ def test_the_planner_brakes_for_a_walker_it_could_not_stop_for_and_is_unchanged_
     heading = np.array([np.cos(yaw), np.sin(yaw)])
     car = np.array([x, y, yaw, 1.5])
 
-    def command(safe_stop, gap, speed):
-        planner = make_planner(name, trials=5, safe_stop=safe_stop)
+    def command(safe_stop, gap, speed, closing=1.0):
+        planner = make_planner(name, trials=5, safe_stop=safe_stop, safe_stop_closing=closing)
         planner.reset(task)
         at = np.array([x, y]) + heading * (VEH.front + gap)
         c = planner.act(Observation(0.0, car, at[None], -speed * heading[None], task.goal))
         return c, planner.stats().get("safe_stop", False)
 
     # Walking at the car from 3 m ahead: the search, whose walkers walk to their goals and
-    # yield, does not brake; walking on so, she meets the car before it could stop.
+    # yield, does not brake; walking straight on, she meets the car before it could stop ...
     plain, _ = command(False, 3.0, 1.5)
     near, braked = command(True, 3.0, 1.5)
     assert plain.accel > near.accel == -VEH.max_accel and near.steer == plain.steer and braked
+    # ... and yielding half of her approach, as the check's walkers do by default, she does not.
+    assert command(True, 3.0, 1.5, closing=0.5) == (plain, False)
     far, braked = command(True, 8.0, 0.0)
     assert not braked and far == command(False, 8.0, 0.0)[0]
     with pytest.raises(ValueError, match="safe_stop must be true or false"):
         make_planner(name, safe_stop="yes")
+    with pytest.raises(ValueError, match=r"safe_stop_closing must be a share in \[0, 1\]"):
+        make_planner(name, safe_stop_closing=1.5)
+    with pytest.raises(ValueError, match="safe_stop_margin must be a distance"):
+        make_planner(name, safe_stop_margin=-0.1)
+
+
+def test_the_checks_walkers_keep_a_share_of_their_approach_to_the_car_and_all_else():
+    car = np.array([0.0, 0.0, 0.0, 1.5])
+    peds = np.array([[VEH.front + 2.0, 0.0, -1.2, 0.4],  # ahead, walking at the car and to its left
+                     [1.0, -VEH.half_width - 1.0, 0.0, 1.0],  # at its right side, walking into it
+                     [1.0, VEH.half_width + 1.0, 1.2, 0.5],  # at its left side, walking along and away
+                     [VEH.front + 2.0, 0.0, 0.0, 0.0]])  # standing ahead
+    np.testing.assert_allclose(yielding(car, peds, VEH, 0.5)[:, 2:], [[-0.6, 0.4], [0.0, 0.5], [1.2, 0.5], [0, 0]])
+    np.testing.assert_array_equal(yielding(car, peds, VEH, 1.0), peds)
+    at_car = ahead(3.0, vx=-1.5)
+    assert not stops_clear(car, 0.0, 0.0, 0.3, at_car, R, VEH)
+    assert stops_clear(car, 0.0, 0.0, 0.3, yielding(car, at_car, VEH, 0.5), R, VEH)
+    assert not stops_clear(car, 0.0, 0.0, 0.3, yielding(car, ahead(2.0, vx=-1.5), VEH, 0.5), R, VEH)
 
 
 def test_lets_drive_checks_its_commands_by_default_and_the_papers_planners_do_not():

@@ -5,9 +5,16 @@ The search's pedestrians are its belief's scenarios, walking to sampled goals; a
 does what none of its 20 scenarios drew — steps towards the car, stops in front of it — meets
 a car that had no reason to brake.  The check asks a cruder, model-free question of the
 command alone: held for one decision and followed by a full brake, does the car's footprint,
-grown by ``margin``, stay clear of every pedestrian walking on as she walks now, for as long
-as the car moves?  A contact with a standing car is not a collision (the authors' rule, and
-the simulator's), so a car that stops in time is safe whatever the walkers do.
+grown by ``margin``, stay clear of every pedestrian walking on, for as long as the car moves?
+A contact with a standing car is not a collision (the authors' rule, and the simulator's), so
+a car that stops in time is safe whatever the walkers do.
+
+How she walks on: at her velocity, except that she keeps only ``closing`` of its part towards
+the car (ORCA's reciprocity: each side takes half of the avoiding).  A walker walking straight
+at the car mostly steps aside, and one who walks straight on made the check brake 2.5 times
+as often as the world itself required; one who steps fully aside (the simulator's PORCA walker,
+her velocity as the one she prefers) let through 19 of the 24 commands that did touch
+somebody (BENCHMARKS.md, "Walkers the scenarios miss").
 """
 from __future__ import annotations
 
@@ -20,7 +27,8 @@ from ..physics.collision import MIN_COLLISION_SPEED, box_gap_sq
 from ..physics.vehicle import VehicleParams, bicycle_step
 
 STEP = 0.1  # s, the simulator's step: contacts are looked for as often as it looks for them
-MARGIN = 0.1  # m around the footprint (the authors' RSS search margin at the sides and back)
+MARGIN = 0.07  # m around the footprint: the least that lets no more contacts through than 0.1 m
+CLOSING = 0.5  # of a walker's speed towards the car that she keeps
 
 
 @njit(cache=True)
@@ -43,12 +51,30 @@ def _stops_clear(car, steer, accel, hold_steps, agents, radius, front, rear, hal
     return True
 
 
+def yielding(car: np.ndarray, peds: np.ndarray, vehicle: VehicleParams, closing: float = CLOSING) -> np.ndarray:
+    """The pedestrians (N, 4: x, y, vx, vy in m and m/s) as the check walks them: each keeps
+    ``closing`` of her velocity's part towards the nearest point of the footprint of the car
+    (x, y, yaw, v), and all of the rest."""
+    peds = np.array(peds, np.float64).reshape(-1, 4)
+    c, s = math.cos(car[2]), math.sin(car[2])
+    dx, dy = peds[:, 0] - car[0], peds[:, 1] - car[1]
+    lon, lat = c * dx + s * dy, -s * dx + c * dy
+    to_x = np.clip(lon, -vehicle.rear, vehicle.front) - lon  # towards the footprint, in the car's frame
+    to_y = np.clip(lat, -vehicle.half_width, vehicle.half_width) - lat
+    norm = np.maximum(np.hypot(to_x, to_y), 1e-9)
+    ux, uy = (c * to_x - s * to_y) / norm, (s * to_x + c * to_y) / norm
+    towards = np.maximum(peds[:, 2] * ux + peds[:, 3] * uy, 0.0) * (1.0 - closing)
+    peds[:, 2] -= towards * ux
+    peds[:, 3] -= towards * uy
+    return peds
+
+
 def stops_clear(car: np.ndarray, steer: float, accel: float, hold: float, agents: np.ndarray, radius: float,
                 vehicle: VehicleParams, margin: float = MARGIN) -> bool:
     """Whether the car (x, y, yaw, v) under (``steer`` rad, ``accel`` m/s^2) for ``hold`` s,
     then braking at ``vehicle.max_accel`` to a stop, keeps its footprint grown by ``margin`` m
     more than ``radius`` m from each agent (N, 4: x, y, vx, vy in m and m/s) moving on at
-    her velocity, at every simulator step while the car moves."""
+    its velocity, at every simulator step while the car moves."""
     agents = np.ascontiguousarray(agents, np.float64).reshape(-1, 4)
     return bool(_stops_clear(np.asarray(car, np.float64), float(steer), float(accel), max(1, round(hold / STEP)),
                              agents, float(radius), vehicle.front + margin, vehicle.rear + margin,
@@ -56,12 +82,18 @@ def stops_clear(car: np.ndarray, steer: float, accel: float, hold: float, agents
                              vehicle.max_accel))
 
 
-def safe_acceleration(car: np.ndarray, steer: float, accel: float, hold: float, agents: np.ndarray, radius: float,
-                      vehicle: VehicleParams, margin: float = MARGIN) -> float:
+def safe_acceleration(car: np.ndarray, steer: float, accel: float, hold: float, peds: np.ndarray, radius: float,
+                      vehicle: VehicleParams, margin: float = MARGIN, closing: float = CLOSING,
+                      others: np.ndarray | None = None) -> float:
     """The acceleration (m/s^2) to execute with ``steer``: ``accel`` where the car stops clear
-    with it (:func:`stops_clear`, same arguments), otherwise the strongest of the actions'
-    Accelerate / Maintain / Decelerate below it that does, and Decelerate where none does —
-    braking the least that keeps the car able to stop."""
+    with it (:func:`stops_clear`) of the pedestrians ``peds`` (N, 4) walking as
+    :func:`yielding` walks them and of the agents nobody tracks (``others``, M, 4: other
+    vehicles' outline points, moving on at their velocities), otherwise the strongest of the
+    actions' Accelerate / Maintain / Decelerate below it that does, and Decelerate where none
+    does — braking the least that keeps the car able to stop."""
+    agents = yielding(car, peds, vehicle, closing)
+    if others is not None:
+        agents = np.vstack([agents, np.asarray(others, np.float64).reshape(-1, 4)])
     gentler = [a for a in (vehicle.max_accel, 0.0) if a < accel]
     for a in [accel, *gentler]:
         if stops_clear(car, steer, a, hold, agents, radius, vehicle, margin):

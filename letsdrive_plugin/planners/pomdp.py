@@ -23,7 +23,7 @@ from ..driving.intended_path import IntendedPath
 from ..driving.model import CrowdDrivingPOMDP
 from ..driving.params import ModelParams, check_distance
 from ..driving.rewards import Rewards
-from ..driving.safe_stop import safe_acceleration
+from ..driving.safe_stop import CLOSING, MARGIN, safe_acceleration
 from ..physics.porca import PorcaParams
 from ..physics.pursuit import path_target, pursuit_steer
 from .base import Command, Observation, Planner, Task
@@ -69,7 +69,9 @@ class POMDPPlannerConfig:
     car unable to stop before it touches a pedestrian walking on as she walks now, it takes the
     strongest gentler acceleration that can, or brakes
     (:mod:`~letsdrive_plugin.driving.safe_stop`); off (the paper's planners) by default,
-    LeTS-Drive's default is on."""
+    LeTS-Drive's default is on.  safe_stop_margin: m the check grows the car's footprint by;
+    safe_stop_closing: the share of each walker's speed towards the car that the check's walker
+    keeps, in [0, 1] (1: the check of 0.3.0, walkers walking straight on)."""
 
     search: DespotConfig = DRIVING_SEARCH
     rate_hz: float = 3.0
@@ -86,13 +88,18 @@ class POMDPPlannerConfig:
     belief_smoothing: float = BeliefParams.smoothing
     expert_turn: float = math.inf
     safe_stop: bool = False
+    safe_stop_margin: float = MARGIN
+    safe_stop_closing: float = CLOSING
 
     def __post_init__(self):
         self.model_params()  # a bad name or value fails here, not mid-drive
         self.belief_params()
-        for name in ("goal_follow", "shield"):
+        for name in ("goal_follow", "shield", "safe_stop_margin"):
             check_distance(name, getattr(self, name))
         check_distance("expert_turn", self.expert_turn, unit="deg")
+        if isinstance(self.safe_stop_closing, bool) or not (isinstance(self.safe_stop_closing, (int, float))
+                                                            and 0 <= self.safe_stop_closing <= 1):
+            raise ValueError(f"safe_stop_closing must be a share in [0, 1], got {self.safe_stop_closing!r}")
         for name in ("reverse", "safe_stop"):
             if not isinstance(getattr(self, name), bool):
                 raise ValueError(f"{name} must be true or false, got {getattr(self, name)!r}")
@@ -172,8 +179,10 @@ class POMDPPlanner(Planner):
         command = self._command(result.action, expert, car, path, idx)
         if not self.config.safe_stop:
             return command
-        accel = safe_acceleration(car, command.steer, command.accel, self.decision_period, obs.agents(),
-                                  self.porca.radius, self.task.vehicle)
+        c = self.config
+        accel = safe_acceleration(car, command.steer, command.accel, self.decision_period,
+                                  np.hstack([obs.ped_pos, obs.ped_vel]), self.porca.radius, self.task.vehicle,
+                                  c.safe_stop_margin, c.safe_stop_closing, obs.others)
         self._stats["safe_stop"] = accel != command.accel
         return Command(command.steer, accel)
 
