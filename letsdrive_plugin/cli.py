@@ -14,6 +14,7 @@ COMMANDS = {
     "evaluate": ("evaluation.cli", "batch-evaluate planners over map sets (resumable)"),
     "render": ("evaluation.cli:render_main", "animate an evaluated drive from its saved trajectory"),
     "report": ("evaluation.cli:report_main", "one markdown report comparing evaluation folders and the paper"),
+    "stop-check": ("evaluation.stop_check", "score safe_stop's variants against the world rolled on (resumable)"),
     "collect": ("training.cli", "collect expert demonstrations for the networks (resumable)"),
     "train": ("training.cli:train_main", "train the policy and value networks on a dataset (resumable)"),
     "score": ("training.score", "score a checkpoint on a dataset's held-out drives (per speed band)"),
@@ -21,7 +22,7 @@ COMMANDS = {
 }
 
 
-RESUMABLE = ("evaluate", "collect", "train")  # commands whose rerun goes on where they stopped
+RESUMABLE = ("evaluate", "stop-check", "collect", "train")  # commands whose rerun goes on where they stopped
 
 
 def _usage() -> str:
