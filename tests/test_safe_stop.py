@@ -1,4 +1,6 @@
 """The check that the car can still stop before it touches a pedestrian (``safe_stop``)."""
+import json
+
 import numpy as np
 import pytest
 
@@ -106,3 +108,42 @@ def test_lets_drive_checks_its_commands_by_default_and_the_papers_planners_do_no
     assert make_planner("lets-drive").config.safe_stop and make_planner("lets-drive-prior").config.safe_stop
     assert not make_planner("lets-drive", safe_stop=False).config.safe_stop
     assert not (make_planner("joint-pomdp").config.safe_stop or make_planner("decoupled-pomdp").config.safe_stop)
+
+
+def test_the_world_rolled_on_is_a_copy_and_a_car_at_a_walkers_toes_touches_her():
+    from evaluation.stop_check import world_stops_clear
+    from letsdrive_plugin.sim.crowd import CrowdConfig
+    from letsdrive_plugin.sim.world import World
+
+    world = World(load_scenario("cross-10"), seed=0, crowd=CrowdConfig(n_peds=1), mirror="none")
+    car = world.car
+    car.v = 1.5
+    heading = np.array([np.cos(car.yaw), np.sin(car.yaw)])
+    world.crowd.pos[0] = np.array([car.x, car.y]) + heading * (VEH.front + 0.3)
+    world.crowd.vel[0] = world.crowd.pref[0] = 0.0
+    world.crowd.intention[0] = world.crowd.stop  # she stands
+    before = (world.steps, car.x, car.v, world.crowd.pos.copy())
+    assert not world_stops_clear(world, 0.0, 0.0, 3)  # 5 cm clear of her: met before she steps aside
+    assert (world.steps, car.x, car.v) == before[:3] and np.array_equal(world.crowd.pos, before[3])
+    world.crowd.pos[0] += heading * 4.0
+    assert world_stops_clear(world, 0.0, -VEH.max_accel, 3)
+
+
+def test_stop_check_scores_each_variant_on_the_same_decisions_and_resumes(tmp_path):
+    from evaluation.stop_check import main, parse_variants
+    from sumo_scenarios import UserError
+
+    argv = ["--maps", "cross-10", "--episodes", "1", "--trials", "5", "--max-time", "6", "--variants", "1:0.1,0:0",
+            "--no-progress", "--out", str(tmp_path)]
+    assert main(argv) == 0
+    rows = [json.loads(line) for line in (tmp_path / "episodes.jsonl").read_text().splitlines()]
+    (row,) = rows
+    straight, stepping_aside = row["variants"]["closing=1,margin=0.1"], row["variants"]["closing=0,margin=0"]
+    assert straight["decisions"] == stepping_aside["decisions"] > 10  # 6 s at 3 Hz, but the first
+    assert straight["unsafe"] + straight["safe"] == stepping_aside["unsafe"] + stepping_aside["safe"]
+    assert stepping_aside["false_alarms"] <= straight["false_alarms"]
+    assert main(argv) == 0 and len((tmp_path / "episodes.jsonl").read_text().splitlines()) == 1  # nothing redriven
+    assert "closing=1,margin=0.1" in (tmp_path / "summary.md").read_text()
+    for bad in ("1:0.1:3", "2:0", "x", ""):
+        with pytest.raises(UserError, match="--variants takes CLOSING:MARGIN"):
+            parse_variants(bad)
