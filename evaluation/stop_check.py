@@ -156,7 +156,11 @@ def summary_table(rows: list[dict]) -> str:
 def main(argv: list[str]) -> int:
     from letsdrive_plugin.planners import SEARCH_PLANNERS
     from letsdrive_plugin.runs.jobs import run_jobs
-    from letsdrive_plugin.runs.options import add_batch_arguments, batch_jobs, make_executor
+    from letsdrive_plugin.runs.options import (
+        add_batch_arguments,
+        batch_jobs,
+        make_executor,
+    )
     from letsdrive_plugin.runs.records import EpisodeStore, RunLock
 
     p = ArgumentParser(prog="letsdrive stop-check",
