@@ -78,8 +78,9 @@ def test_the_planner_brakes_for_a_walker_it_could_not_stop_for_and_is_unchanged_
     plain, _ = command(False, 3.0, 1.5)
     near, braked = command(True, 3.0, 1.5)
     assert plain.accel > near.accel == -VEH.max_accel and near.steer == plain.steer and braked
-    # ... and yielding half of her approach, as the check's walkers do by default, she does not.
-    assert command(True, 3.0, 1.5, closing=0.5) == (plain, False)
+    # ... and so she does where the check's walkers yield half of their approach to the car's
+    # sides (the default): ahead of the car, the car is what closes on her.
+    assert command(True, 3.0, 1.5, closing=0.5) == (near, True)
     far, braked = command(True, 8.0, 0.0)
     assert not braked and far == command(False, 8.0, 0.0)[0]
     with pytest.raises(ValueError, match="safe_stop must be true or false"):
@@ -90,18 +91,21 @@ def test_the_planner_brakes_for_a_walker_it_could_not_stop_for_and_is_unchanged_
         make_planner(name, safe_stop_margin=-0.1)
 
 
-def test_the_checks_walkers_keep_a_share_of_their_approach_to_the_car_and_all_else():
+def test_the_checks_walkers_beside_the_car_keep_a_share_of_their_approach_to_its_side():
     car = np.array([0.0, 0.0, 0.0, 1.5])
     peds = np.array([[VEH.front + 2.0, 0.0, -1.2, 0.4],  # ahead, walking at the car and to its left
-                     [1.0, -VEH.half_width - 1.0, 0.0, 1.0],  # at its right side, walking into it
+                     [1.0, -VEH.half_width - 1.0, 0.3, 1.0],  # at its right side, walking into it
                      [1.0, VEH.half_width + 1.0, 1.2, 0.5],  # at its left side, walking along and away
-                     [VEH.front + 2.0, 0.0, 0.0, 0.0]])  # standing ahead
-    np.testing.assert_allclose(yielding(car, peds, VEH, 0.5)[:, 2:], [[-0.6, 0.4], [0.0, 0.5], [1.2, 0.5], [0, 0]])
+                     [-VEH.rear - 1.0, 0.5, 1.0, -0.5]])  # behind it
+    np.testing.assert_allclose(yielding(car, peds, VEH, 0.5)[:, 2:], [[-1.2, 0.4], [0.3, 0.5], [1.2, 0.5], [1, -0.5]])
     np.testing.assert_array_equal(yielding(car, peds, VEH, 1.0), peds)
-    at_car = ahead(3.0, vx=-1.5)
-    assert not stops_clear(car, 0.0, 0.0, 0.3, at_car, R, VEH)
-    assert stops_clear(car, 0.0, 0.0, 0.3, yielding(car, at_car, VEH, 0.5), R, VEH)
-    assert not stops_clear(car, 0.0, 0.0, 0.3, yielding(car, ahead(2.0, vx=-1.5), VEH, 0.5), R, VEH)
+    turned = np.array([3.0, -2.0, 0.7, 1.5])  # the same, in a car turned and moved
+    rot = np.array([[np.cos(0.7), -np.sin(0.7)], [np.sin(0.7), np.cos(0.7)]])
+    moved = np.hstack([peds[:, :2] @ rot.T + turned[:2], peds[:, 2:] @ rot.T])
+    np.testing.assert_allclose(yielding(turned, moved, VEH, 0.5)[:, 2:], yielding(car, peds, VEH, 0.5)[:, 2:] @ rot.T)
+    drifting = np.array([[1.0, -VEH.half_width - 0.6, 0.0, 0.3]])  # 0.6 m off the right side, 0.3 m/s towards it
+    assert not stops_clear(car, 0.0, 0.0, 0.3, drifting, R, VEH)
+    assert stops_clear(car, 0.0, 0.0, 0.3, yielding(car, drifting, VEH, 0.5), R, VEH)
 
 
 def test_lets_drive_checks_its_commands_by_default_and_the_papers_planners_do_not():

@@ -9,12 +9,12 @@ grown by ``margin``, stay clear of every pedestrian walking on, for as long as t
 A contact with a standing car is not a collision (the authors' rule, and the simulator's), so
 a car that stops in time is safe whatever the walkers do.
 
-How she walks on: at her velocity, except that she keeps only ``closing`` of its part towards
-the car (ORCA's reciprocity: each side takes half of the avoiding).  A walker walking straight
-at the car mostly steps aside, and one who walks straight on made the check brake 2.5 times
-as often as the world itself required; one who steps fully aside (the simulator's PORCA walker,
-her velocity as the one she prefers) let through 19 of the 24 commands that did touch
-somebody (BENCHMARKS.md, "Walkers the scenarios miss").
+How she walks on: at her velocity, except that a walker beside the car keeps only
+``closing`` of her speed towards its side (ORCA's reciprocity: each takes half of the
+avoiding).  Walkers drifting at a car's side mostly do not walk into it, and walkers who walk
+straight on made the check brake for nothing more often than for somebody; walkers ahead of
+the car keep all of their approach, for there the car is what closes on them (BENCHMARKS.md,
+"Walkers who yield").
 """
 from __future__ import annotations
 
@@ -28,7 +28,7 @@ from ..physics.vehicle import VehicleParams, bicycle_step
 
 STEP = 0.1  # s, the simulator's step: contacts are looked for as often as it looks for them
 MARGIN = 0.07  # m around the footprint: the least that lets no more contacts through than 0.1 m
-CLOSING = 0.5  # of a walker's speed towards the car that she keeps
+CLOSING = 0.5  # of a walker's speed towards the car's side that she keeps
 
 
 @njit(cache=True)
@@ -52,20 +52,17 @@ def _stops_clear(car, steer, accel, hold_steps, agents, radius, front, rear, hal
 
 
 def yielding(car: np.ndarray, peds: np.ndarray, vehicle: VehicleParams, closing: float = CLOSING) -> np.ndarray:
-    """The pedestrians (N, 4: x, y, vx, vy in m and m/s) as the check walks them: each keeps
-    ``closing`` of her velocity's part towards the nearest point of the footprint of the car
-    (x, y, yaw, v), and all of the rest."""
+    """The pedestrians (N, 4: x, y, vx, vy in m and m/s) as the check walks them: each beside
+    the car (x, y, yaw, v), level with its footprint, keeps ``closing`` of her speed towards
+    its side; everybody else, ahead of its front or behind its rear, walks on as she walks."""
     peds = np.array(peds, np.float64).reshape(-1, 4)
     c, s = math.cos(car[2]), math.sin(car[2])
     dx, dy = peds[:, 0] - car[0], peds[:, 1] - car[1]
     lon, lat = c * dx + s * dy, -s * dx + c * dy
-    to_x = np.clip(lon, -vehicle.rear, vehicle.front) - lon  # towards the footprint, in the car's frame
-    to_y = np.clip(lat, -vehicle.half_width, vehicle.half_width) - lat
-    norm = np.maximum(np.hypot(to_x, to_y), 1e-9)
-    ux, uy = (c * to_x - s * to_y) / norm, (s * to_x + c * to_y) / norm
-    towards = np.maximum(peds[:, 2] * ux + peds[:, 3] * uy, 0.0) * (1.0 - closing)
-    peds[:, 2] -= towards * ux
-    peds[:, 3] -= towards * uy
+    v_lon, v_lat = c * peds[:, 2] + s * peds[:, 3], -s * peds[:, 2] + c * peds[:, 3]
+    towards_side = (lon >= -vehicle.rear) & (lon <= vehicle.front) & (np.abs(lat) > vehicle.half_width) & (lat * v_lat < 0)
+    v_lat = np.where(towards_side, closing * v_lat, v_lat)
+    peds[:, 2], peds[:, 3] = c * v_lon - s * v_lat, s * v_lon + c * v_lat
     return peds
 
 
