@@ -137,6 +137,8 @@ def check_drive(job: StopCheckJob) -> dict:
 def summary_table(rows: list[dict]) -> str:
     """The variants' counts summed over ``rows``, as a markdown table."""
     totals: dict[str, dict[str, int]] = {}
+    for name in rows[0]["settings"].split("variants=")[1].split(";") if rows else ():
+        totals[name] = dict.fromkeys(COUNTS, 0)  # in the order the run named them
     for row in rows:
         for name, counts in row["variants"].items():
             t = totals.setdefault(name, dict.fromkeys(COUNTS, 0))

@@ -27,7 +27,7 @@ from ..physics.collision import MIN_COLLISION_SPEED, box_gap_sq
 from ..physics.vehicle import VehicleParams, bicycle_step
 
 STEP = 0.1  # s, the simulator's step: contacts are looked for as often as it looks for them
-MARGIN = 0.07  # m around the footprint: the least that lets no more contacts through than 0.1 m
+MARGIN = 0.07  # m around the footprint (0.3.0: 0.1, the authors' RSS search margin at the sides and back)
 CLOSING = 0.5  # of a walker's speed towards the car's side that she keeps
 
 

@@ -70,8 +70,9 @@ class POMDPPlannerConfig:
     strongest gentler acceleration that can, or brakes
     (:mod:`~letsdrive_plugin.driving.safe_stop`); off (the paper's planners) by default,
     LeTS-Drive's default is on.  safe_stop_margin: m the check grows the car's footprint by;
-    safe_stop_closing: the share of each walker's speed towards the car that the check's walker
-    keeps, in [0, 1] (1: the check of 0.3.0, walkers walking straight on)."""
+    safe_stop_closing: the share of her speed towards the car's side that the check keeps of a
+    walker beside the car, in [0, 1] (1 and a margin of 0.1: 0.3.0's check, every walker
+    walking straight on)."""
 
     search: DespotConfig = DRIVING_SEARCH
     rate_hz: float = 3.0
