@@ -18,8 +18,6 @@ import sys
 from dataclasses import dataclass
 from pathlib import Path
 
-import numpy as np
-
 from sumo_scenarios import UserError
 from sumo_scenarios.errors import ArgumentParser
 
@@ -68,9 +66,8 @@ def world_stops_clear(world, steer: float, accel: float, hold_steps: int) -> boo
     from letsdrive_plugin.planners import Command
 
     rolled = copy.deepcopy(world, memo={id(world.scenario): world.scenario, id(world.mirror): None})
-    k = 0
+    brake, k = -rolled.vehicle.max_accel, 0
     while k < hold_steps or rolled.car.v > MIN_COLLISION_SPEED:
-        brake = -rolled.vehicle.max_accel
         if rolled.advance(Command(steer, accel if k < hold_steps else brake)).contact.pedestrian:
             return False
         k += 1
@@ -101,10 +98,9 @@ class _Scored:
         hold = max(1, int(round(self.planner.decision_period / world.sim_dt)))
         ladder = [a for a in (veh.max_accel, 0.0, -veh.max_accel) if a <= command.accel] or [-veh.max_accel]
         truth = [world_stops_clear(world, command.steer, a, hold) for a in ladder]
-        peds = np.hstack([obs.ped_pos, obs.ped_vel])
         for closing, margin in self.variants:
             c = self.counts[variant_name(closing, margin)]
-            walkers = yielding(obs.car, peds, veh, closing)
+            walkers = yielding(obs.car, obs.pedestrians(), veh, closing)
             said = [stops_clear(obs.car, command.steer, a, self.planner.decision_period, walkers, world.porca.radius,
                                 veh, margin) for a in ladder]
             for t, s in zip(truth, said):

@@ -39,10 +39,13 @@ class Observation:
     ped_ids: np.ndarray | None = None
     others: np.ndarray | None = None
 
+    def pedestrians(self) -> np.ndarray:
+        """(N, 4) x, y, vx, vy of the pedestrians."""
+        return np.hstack([self.ped_pos, self.ped_vel])
+
     def agents(self) -> np.ndarray:
         """(N + M, 4) x, y, vx, vy of the pedestrians, then of the agents seen but not tracked."""
-        agents = np.hstack([self.ped_pos, self.ped_vel])
-        return agents if self.others is None else np.vstack([agents, self.others])
+        return self.pedestrians() if self.others is None else np.vstack([self.pedestrians(), self.others])
 
 
 @dataclass(frozen=True)

@@ -181,9 +181,9 @@ class POMDPPlanner(Planner):
         if not self.config.safe_stop:
             return command
         c = self.config
-        accel = safe_acceleration(car, command.steer, command.accel, self.decision_period,
-                                  np.hstack([obs.ped_pos, obs.ped_vel]), self.porca.radius, self.task.vehicle,
-                                  c.safe_stop_margin, c.safe_stop_closing, obs.others)
+        accel = safe_acceleration(car, command.steer, command.accel, self.decision_period, obs.pedestrians(),
+                                  self.porca.radius, self.task.vehicle, c.safe_stop_margin, c.safe_stop_closing,
+                                  obs.others)
         self._stats["safe_stop"] = accel != command.accel
         return Command(command.steer, accel)
 
