@@ -92,22 +92,22 @@ class _Scored:
         return command
 
     def _score(self, obs, command) -> None:
-        from letsdrive_plugin.driving.safe_stop import stops_clear, yielding
+        from letsdrive_plugin.driving.safe_stop import ladder, stops_clear, yielding
 
         world, veh = self.world, self.world.vehicle
         hold = max(1, int(round(self.planner.decision_period / world.sim_dt)))
-        ladder = [a for a in (veh.max_accel, 0.0, -veh.max_accel) if a <= command.accel] or [-veh.max_accel]
-        truth = [world_stops_clear(world, command.steer, a, hold) for a in ladder]
+        tried = ladder(command.accel, veh)
+        truth = [world_stops_clear(world, command.steer, a, hold) for a in tried]
         for closing, margin in self.variants:
             c = self.counts[variant_name(closing, margin)]
             walkers = yielding(obs.car, obs.pedestrians(), veh, closing)
             said = [stops_clear(obs.car, command.steer, a, self.planner.decision_period, walkers, world.porca.radius,
-                                veh, margin) for a in ladder]
+                                veh, margin) for a in tried]
             for t, s in zip(truth, said):
                 c["unsafe" if not t else "safe"] += 1
                 c["missed"] += int(s and not t)
                 c["false_alarms"] += int(t and not s)
-            first = [next((i for i, ok in enumerate(x) if ok), len(ladder) - 1) for x in (truth, said)]
+            first = [next((i for i, ok in enumerate(x) if ok), len(tried) - 1) for x in (truth, said)]
             c["decisions"] += 1
             c["brakes_more"] += int(first[1] > first[0])
             c["brakes_less"] += int(first[1] < first[0])

@@ -79,6 +79,14 @@ def stops_clear(car: np.ndarray, steer: float, accel: float, hold: float, agents
                              vehicle.max_accel))
 
 
+def ladder(accel: float, vehicle: VehicleParams) -> list[float]:
+    """The accelerations (m/s^2) :func:`safe_acceleration` goes down, the first that stops clear
+    taken: ``accel``, the actions' Accelerate and Maintain below it, and Decelerate last, taken
+    where none does."""
+    gentler = [a for a in (vehicle.max_accel, 0.0) if a < accel]
+    return [accel, *gentler] if accel == -vehicle.max_accel else [accel, *gentler, -vehicle.max_accel]
+
+
 def safe_acceleration(car: np.ndarray, steer: float, accel: float, hold: float, peds: np.ndarray, radius: float,
                       vehicle: VehicleParams, margin: float = MARGIN, closing: float = CLOSING,
                       others: np.ndarray | None = None) -> float:
@@ -91,8 +99,8 @@ def safe_acceleration(car: np.ndarray, steer: float, accel: float, hold: float, 
     agents = yielding(car, peds, vehicle, closing)
     if others is not None:
         agents = np.vstack([agents, np.asarray(others, np.float64).reshape(-1, 4)])
-    gentler = [a for a in (vehicle.max_accel, 0.0) if a < accel]
-    for a in [accel, *gentler]:
+    *tried, brake = ladder(accel, vehicle)
+    for a in tried:
         if stops_clear(car, steer, a, hold, agents, radius, vehicle, margin):
             return a
-    return -vehicle.max_accel
+    return brake

@@ -33,9 +33,10 @@ and LeTS-Drive-Imitation, the policy net alone.
   corner, and the expert arrives (BENCHMARKS.md, Table II, "Tight turns").
   Its command then passes the check of :mod:`~letsdrive_plugin.driving.safe_stop`
   (``safe_stop``, :class:`~.pomdp.POMDPPlannerConfig`; ``safe_stop=false`` for the paper's
-  planner): where it would leave the car unable to stop before a walker walking on as she walks
-  now, the car accelerates less or brakes.  Of 17 collision drives in 437, 3 remain, at 1.12x
-  the time (BENCHMARKS.md, "Walkers the scenarios miss").
+  planner): where it would leave the car unable to stop before a walker walking on (one beside
+  the car yielding half of her approach to its side), the car accelerates less or brakes.  Over
+  444 drives: 3 collision drives where 0.2.0's planner has 17, at 1.03-1.05x its time
+  (BENCHMARKS.md, "Walkers the scenarios miss" and "Walkers who yield").
 - ``lets-drive-imitation``: at 3 Hz, the policy net's most likely steering bin (its centre
   angle) and acceleration, on the same Hybrid A* path input.
 

@@ -66,7 +66,7 @@ class POMDPPlannerConfig:
     walkers on the inside of the turn and past the turn itself, where the expert brakes on its
     path (BENCHMARKS.md, Table II, "Tight turns"); inf (default): never; LeTS-Drive's default is
     80 (:data:`~.lets_drive.EXPERT_TURN`).  safe_stop: where the command chosen would leave the
-    car unable to stop before it touches a pedestrian walking on as she walks now, it takes the
+    car unable to stop before it touches a pedestrian walking on, it takes the
     strongest gentler acceleration that can, or brakes
     (:mod:`~letsdrive_plugin.driving.safe_stop`); off (the paper's planners) by default,
     LeTS-Drive's default is on.  safe_stop_margin: m the check grows the car's footprint by;
