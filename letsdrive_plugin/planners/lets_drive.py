@@ -35,7 +35,7 @@ and LeTS-Drive-Imitation, the policy net alone.
   (``safe_stop``, :class:`~.pomdp.POMDPPlannerConfig`; ``safe_stop=false`` for the paper's
   planner): where it would leave the car unable to stop before a walker walking on (one beside
   the car yielding half of her approach to its side), the car accelerates less or brakes.  Over
-  444 drives: 3 collision drives where 0.2.0's planner has 17, at 1.03-1.05x its time
+  600 drives: 4 collision drives where 0.2.0's planner has 19, at 1.02-1.03x its time
   (BENCHMARKS.md, "Walkers the scenarios miss" and "Walkers who yield").
 - ``lets-drive-imitation``: at 3 Hz, the policy net's most likely steering bin (its centre
   angle) and acceleration, on the same Hybrid A* path input.
